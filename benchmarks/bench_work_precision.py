@@ -20,15 +20,21 @@ from test_integrators import LENGTH, tumbling_robot
 
 
 def embedding_run(veh, st0, torque, T, method, rtol):
-    inertia = fw.dynamics.wing_inertia(veh)
-    hat = fw.lie.hat
+    """solve_ivp on the 42-dimensional embedding, with the same float kernel fwmav's integrators use."""
+    c = fw.dynamics.constants(veh, fw.dynamics.wing_inertia(veh))
+    mm, mv, torque_driven = fw._rows.mm, fw._rows.mv, fw.dynamics.torque_driven
+
+    def hat_rows(w):
+        return (0.0, -w[2], w[1], w[2], 0.0, -w[0], -w[1], w[0], 0.0)
 
     def rhs(t, y):
         R, x, Q, xi = unpack(y)
         st = fw.State._unchecked(R, x, Q, xi[:3], xi[3:6], xi[6:].reshape(2, 3))
-        B = fw.dynamics.bias(veh, inertia, Q, xi[:3], xi[3:6], xi[6:].reshape(2, 3), R[2, :], 9.81)
-        a = fw.dynamics.solve_torque_driven(veh, inertia, Q, B, 0.0, torque(t, st))
-        return np.concatenate([(R @ hat(xi[3:6])).ravel(), R @ xi[:3], (Q @ hat(xi[6:].reshape(2, 3))).ravel(), a])
+        tau = np.asarray(torque(t, st), dtype=float).ravel().tolist()
+        yl = y.tolist()
+        Rl, QL, QR, v, om, OL, OR = yl[0:9], yl[12:21], yl[21:30], yl[30:33], yl[33:36], yl[36:39], yl[39:42]
+        acc = torque_driven(c, (QL, QR), v, om, (OL, OR), Rl[6:9], 9.81, None, tau)
+        return np.array(mm(Rl, hat_rows(om)) + mv(Rl, v) + mm(QL, hat_rows(OL)) + mm(QR, hat_rows(OR)) + tuple(acc))
 
     y0 = pack(st0)
     sol = solve_ivp(rhs, (0, T), y0, method=method, rtol=rtol, atol=rtol * 1e-3 * np.abs(y0).max())

@@ -40,9 +40,7 @@ def embedded_reference(vehicle: fw.Vehicle, st0: fw.State, duration: float,
         # nearest rotation so that State's validation accepts it (a 1e-13 change).
         st = fw.State._unchecked(R, x, Q, xi[:3], xi[3:6], xi[6:].reshape(2, 3))
         tau = None if torque is None else torque(t, st)
-        inertia = fw.dynamics.wing_inertia(vehicle)
-        B = fw.dynamics.bias(vehicle, inertia, Q, xi[:3], xi[3:6], xi[6:].reshape(2, 3), R[2, :], gravity)
-        a = fw.dynamics.solve_torque_driven(vehicle, inertia, Q, B, 0.0, 0.0 if tau is None else tau)
+        a = fw.accelerations(vehicle, st, tau, gravity=gravity)
         dR = R @ hat(xi[3:6])
         dQ = Q @ hat(xi[6:].reshape(2, 3))
         return np.concatenate([dR.ravel(), R @ xi[:3], dQ.ravel(), a])

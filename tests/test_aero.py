@@ -144,6 +144,44 @@ def test_random_states_against_independent_strip_sum(seed):
         assert np.linalg.norm(got[sl] - ref[sl]) <= 2e-3 * np.linalg.norm(ref[sl])
 
 
+@pytest.mark.parametrize("coefficients", ["dickinson1999", "wang2004", "purdue"])
+def test_generalized_force_equals_sum_of_term_loads(coefficients):
+    """The hot path (terms added per element, one reduction) agrees with the per-term breakdown."""
+    rng = np.random.default_rng(11)
+    pf = fw.Planform.beta(SPAN, CHORD, 0.5, root_offset=0.0015, pitch_axis=0.3)
+    veh = vehicle(pf, hinge=rng.normal(size=3) * 1e-3)
+    st = fw.State(exp_so3(rng.normal(size=(5, 3))), rng.normal(size=(5, 3)), exp_so3(rng.normal(size=(5, 2, 3))),
+                  rng.normal(size=(5, 3)), rng.normal(size=(5, 3)) * 30, rng.normal(size=(5, 2, 3)) * 300)
+    qs = QuasiSteady(coefficients, rotational_damping=2.0)
+    got = qs.generalized_force(veh, st, 0.0)
+    ref = qs.loads(veh, st).generalized_force()
+    assert got.shape == (5, 12)
+    assert np.max(np.abs(got - ref)) <= 1e-12 * np.max(np.abs(ref))
+
+
+@pytest.mark.parametrize("n", [1, 2, 3])
+def test_batched_generalized_force_equals_per_vehicle(n):
+    """Any batch size (2 included: the wing axis has length 2 too) matches vehicle-by-vehicle evaluation."""
+    rng = np.random.default_rng(5)
+    pf = fw.Planform.elliptic(SPAN, CHORD, pitch_axis=0.25)
+    veh = vehicle(pf, hinge=rng.normal(size=3) * 1e-3)
+    st = fw.State(exp_so3(rng.normal(size=(n, 3))), rng.normal(size=(n, 3)), exp_so3(rng.normal(size=(n, 2, 3))),
+                  rng.normal(size=(n, 3)), rng.normal(size=(n, 3)) * 30, rng.normal(size=(n, 2, 3)) * 300)
+    qs = QuasiSteady(wind=[0.3, -0.2, 0.1])
+    got = qs.generalized_force(veh, st, 0.0)
+    for i in range(n):
+        assert np.allclose(got[i], qs.generalized_force(veh, st[i], 0.0), rtol=1e-13, atol=0)
+
+
+def test_sinusoidal_sets_from_sin_cos_match_alpha_form():
+    alpha = np.linspace(0.0, np.pi / 2, 91)
+    for name in ("wang2004", "robobee", "purdue"):
+        coef = fw.aero.COEFFICIENT_SETS[name]
+        CL, CD = coef.from_sin_cos(np.sin(alpha), np.cos(alpha))
+        assert np.allclose(CL, coef.lift(alpha), rtol=0, atol=1e-14)
+        assert np.allclose(CD, coef.drag(alpha), rtol=0, atol=1e-14)
+
+
 def test_added_mass_force_matches_sane_dickinson_2001():
     """Body clamped, wing revolving and pitching: normal added-mass force of the strip model
     equals rho pi/4 [(phi'' sin a + phi' a' cos a) int c^2 r dr + a''/4 int c^3 dr]

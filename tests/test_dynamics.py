@@ -210,26 +210,35 @@ def test_added_inertia_enters_mass_matrix(rng):
             return Ga
 
     Q = random_rotation(rng, (2,))
-    dM = fw.mass_matrix(veh, Q, aero=Added()) - fw.mass_matrix(veh, Q)
-    A = fw.dynamics._adjoint_inverse(Q, veh.arrays.hinge)
+    M0 = fw.mass_matrix(veh, Q)
+    dM = fw.mass_matrix(veh, Q, aero=Added()) - M0
     for i in range(2):
-        J = np.zeros((6, 12))
-        J[:, :6] = A[i]
+        Qt = Q[i].T
+        J = np.zeros((6, 12))  # J_i = [A_i, E_i], A_i = [[Q^T, -Q^T hat(h)], [0, Q^T]]
+        J[:3, :3] = J[3:, 3:6] = Qt
+        J[:3, 3:6] = -Qt @ fw.lie.hat(veh.arrays.hinge[i])
         J[3:, 6 + 3 * i: 9 + 3 * i] = np.eye(3)
         dM -= J.T @ Ga[i] @ J
-    assert np.max(np.abs(dM)) < 1e-12 * np.max(np.abs(Ga))
+    # The difference of two mass matrices is exact only to the rounding of M itself.
+    assert np.max(np.abs(dM)) < 1e-12 * np.max(np.abs(Ga)) + 4 * np.spacing(np.max(np.abs(M0)))
 
 
-def test_solve_spd_matches_lapack(rng):
+def test_block_solve_matches_lapack(rng):
+    """The closed-form 3x3-block solve agrees with LAPACK, on arrays (a batch) and on floats (one system)."""
     X = rng.normal(size=(600, 6, 6))
     M = X @ np.swapaxes(X, -1, -2) + 0.1 * np.eye(6)
     b = rng.normal(size=(600, 6))
     ref = np.linalg.solve(M, b[..., None])[..., 0]
-    got = fw.dynamics.solve_spd(M, b)
+
+    def blocks(Mi, bi):
+        def blk(r, c):
+            return tuple(Mi[..., r + i, c + j] for i in range(3) for j in range(3))
+        return blk(0, 0), blk(0, 3), blk(3, 3), tuple(bi[..., :3].T), tuple(bi[..., 3:].T)
+
+    a, c = fw._rows.solve_block(*blocks(M, b))
+    got = np.stack(a + c, axis=-1)
     assert np.max(np.abs(got - ref) / np.max(np.abs(ref), axis=-1, keepdims=True)) < 1e-10
-    small = fw.dynamics.solve_spd(M[:2], b[:2])
-    assert np.allclose(small, ref[:2], rtol=1e-12, atol=0)
-    # Not positive definite: falls back to the general solver (and still solves it).
-    M_bad = M.copy()
-    M_bad[0] = -M_bad[0]
-    assert np.allclose(fw.dynamics.solve_spd(M_bad, b)[0], np.linalg.solve(M_bad[0], b[0]), rtol=1e-10)
+    args = blocks(M[0], b[0])
+    a, c = fw._rows.solve_block(*(tuple(float(x) for x in arg) for arg in args))
+    assert all(isinstance(x, float) for x in a + c)
+    assert np.allclose(a + c, ref[0], rtol=1e-10, atol=1e-12)

@@ -44,6 +44,7 @@ from typing import Any, NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from . import _rows as R_
 from . import _validation as val
 from .lie import cross, hat
 from .state import State
@@ -92,18 +93,6 @@ def _mtv(M: NDArray, x: NDArray) -> NDArray:
 _SMALL = 96  # vector entries up to which a batch counts as small (one or a few vehicles)
 
 
-def _adjoint_inverse(Q: NDArray, hinge: NDArray) -> NDArray:
-    """``A_i = Ad_{g_i^{-1}}`` mapping torso twists to wing-frame twists at the hinge, (...,2,6,6)."""
-    Qt = np.swapaxes(Q, -1, -2)
-    hx = hat(hinge)
-    shape = np.broadcast_shapes(Qt.shape[:-2], hx.shape[:-2])
-    A = np.zeros(shape + (6, 6))
-    A[..., :3, :3] = Qt
-    A[..., :3, 3:] = -(Qt @ hx)
-    A[..., 3:, 3:] = Qt
-    return A
-
-
 class Inertia(NamedTuple):
     """Effective wing spatial inertias ``G = [[G11, G12], [G21, G22]]`` and derived constants.
 
@@ -135,43 +124,211 @@ def wing_inertia(vehicle: Vehicle, aero: Any = None) -> Inertia:
     return Inertia(G, G22_inv, 0.5 * (G_art + np.swapaxes(G_art, -1, -2)), K)
 
 
-class Bias(NamedTuple):
-    """Velocity-product and gravity terms of ``M xi_dot = b``."""
+# --------------------------------------------------------------------------- kernel
+#
+# The equations of motion are evaluated on components (see fwmav._rows): every
+# vector is a tuple of 3 components and every 3x3 matrix a tuple of 9, each a
+# Python float (one vehicle) or an array of the batch shape. One code path
+# serves a single vehicle without NumPy overhead and a batch with one
+# contiguous elementwise operation per term.
 
-    b_torso: NDArray  # (..., 6)  torso's own terms (its wings' contributions not included)
-    r: NDArray  # (..., 2, 6)  wing wrench terms, wing frame at the hinge (linear, angular)
+
+def _rows(a: NDArray, tail: int) -> tuple:
+    """Components of ``a (..., *tail_shape)`` over its last ``tail`` axes (views; floats if no batch)."""
+    a = np.asarray(a, dtype=float)
+    if a.ndim == tail:
+        return tuple(a.ravel().tolist())
+    flat = a.reshape(a.shape[: a.ndim - tail] + (-1,))
+    return tuple(flat[..., j] for j in range(flat.shape[-1]))
 
 
-def bias(vehicle: Vehicle, inertia: Inertia, Q: NDArray, v: NDArray, omega: NDArray,
-         Omega: NDArray, Gamma: NDArray, gravity: float) -> Bias:
-    """Velocity-product and gravity terms (no validation; internal hot path).
+class WingRows(NamedTuple):
+    """One wing's constants as components (floats, or arrays of the parameter batch shape)."""
 
-    Gravity acts on the physical masses of the vehicle only.
-    """
+    G: tuple  # the 6x6 as sparse rows (fwmav._rows.sparse_rows)
+    G11: tuple
+    G12: tuple
+    G21: tuple
+    G22: tuple
+    G22_inv: tuple
+    K: tuple
+    G_art: tuple
+    hinge: tuple
+    com: tuple
+    mass: Any
+
+
+class Constants(NamedTuple):
+    """Vehicle constants of the kernel: torso mass and inertia, and both wings."""
+
+    body_mass: Any
+    body_inertia: tuple
+    wings: tuple[WingRows, WingRows]
+
+
+def constants(vehicle: Vehicle, inertia: Inertia) -> Constants:
+    """The kernel's constants of ``vehicle`` with effective wing inertias ``inertia``."""
     p = vehicle.arrays
     G = inertia.G
-    Qt = np.swapaxes(Q, -1, -2)
-    V = twist_to_wings(vehicle, Q, np.concatenate(np.broadcast_arrays(v, omega), axis=-1))
-    V[..., 3:] += Omega  # (u, w): hinge velocity and angular velocity, wing frame
-    Vs = V.reshape(V.shape[:-1] + (2, 3))
-    hs = _mv(G, V)
-    hs = hs.reshape(hs.shape[:-1] + (2, 3))  # (P, H)
-    # Velocity-product acceleration ad_V (0, Omega) = (u x Omega, w x Omega).
-    c = _cross(Vs, Omega[..., None, :])
-    c = c.reshape(c.shape[:-2] + (6,))
-    # Wing weight in the wing frame (force at the CoM).
-    f_g = -(gravity * p.wing_mass)[..., None] * _mv(Qt, Gamma[..., None, :])
-    ad = _cross(hs, Vs[..., 1, None, :])  # (P x w, H x w)
-    ad[..., 1, :] += _cross(hs[..., 0, :], Vs[..., 0, :]) + _cross(p.wing_com, f_g)
-    ad[..., 0, :] += f_g
-    r = ad.reshape(ad.shape[:-2] + (6,)) - _mv(G, c)
-    # Torso, reference point at its CoM (p0 x v = 0).
-    mb = p.body_mass[..., None]
-    mom0 = np.stack(np.broadcast_arrays(mb * v, _mv(p.body_inertia, omega)), axis=-2)
-    b0 = _cross(mom0, omega[..., None, :])
-    b0 = b0.reshape(b0.shape[:-2] + (6,))
-    b0[..., :3] -= gravity * mb * Gamma
-    return Bias(b0, r)
+    wings = tuple(
+        WingRows(R_.sparse_rows(_rows(G[..., i, :, :], 2), 6), _rows(G[..., i, :3, :3], 2), _rows(G[..., i, :3, 3:], 2),
+                 _rows(G[..., i, 3:, :3], 2), _rows(G[..., i, 3:, 3:], 2), _rows(inertia.G22_inv[..., i, :, :], 2),
+                 _rows(inertia.K[..., i, :, :], 2), _rows(inertia.G_art[..., i, :, :], 2),
+                 _rows(p.hinge[..., i, :], 1), _rows(p.wing_com[..., i, :], 1),
+                 _rows(p.wing_mass[..., i, None], 1)[0])
+        for i in range(2))
+    return Constants(_rows(p.body_mass[..., None], 1)[0], _rows(p.body_inertia, 2), wings)  # type: ignore[arg-type]
+
+
+def _wing_twist(hinge: tuple, Q: tuple, v: tuple, omega: tuple) -> tuple[tuple, tuple]:
+    """``A_i (v, omega)``: a torso twist at the hinge, in the wing frame (linear, angular)."""
+    return R_.mtv(Q, R_.add(v, R_.cross(omega, hinge))), R_.mtv(Q, omega)
+
+
+def _wing_bias(w: WingRows, Q: tuple, v: tuple, omega: tuple, Omega: tuple, Gamma: tuple,
+               g: float) -> tuple[tuple, tuple]:
+    """Wing wrench terms ``r = ad*_V (G V) - G (u x Omega, w x Omega) + F^g`` at the hinge, wing frame."""
+    u, wq = _wing_twist(w.hinge, Q, v, omega)
+    ww = R_.add(wq, Omega)
+    PH = R_.mv_sparse(w.G, u + ww)
+    P, H = PH[:3], PH[3:]
+    c = R_.mv_sparse(w.G, R_.cross(u, Omega) + R_.cross(ww, Omega))
+    cl, ca = c[:3], c[3:]
+    fg = R_.scale(-g * w.mass, R_.mtv(Q, Gamma))
+    r_lin = R_.sub(R_.add(R_.cross(P, ww), fg), cl)
+    r_ang = R_.sub(R_.add(R_.add(R_.cross(H, ww), R_.cross(P, u)), R_.cross(w.com, fg)), ca)
+    return r_lin, r_ang
+
+
+def _torso_bias(c: Constants, v: tuple, omega: tuple, Gamma: tuple, g: float) -> list:
+    """The torso's own terms ``(m v x omega - m g Gamma, (J omega) x omega)`` (reference point: its CoM)."""
+    m = c.body_mass
+    lin = R_.sub(R_.scale(m, R_.cross(v, omega)), R_.scale(g * m, Gamma))
+    return list(lin + R_.cross(R_.mv(c.body_inertia, omega), omega))
+
+
+def _torso_block(w: WingRows, Q: tuple, articulated: bool) -> tuple[tuple, tuple, tuple]:
+    """One wing's share ``A_i^T G A_i`` of the torso block: ``N11, N12, N22`` (body frame, at the CoM).
+
+    With ``articulated`` the wing's articulated inertia ``G_art`` (a torque-free joint) replaces ``G``:
+    ``N11 = Q G_art Q^T``, ``N12 = -N11 h^``, ``N22 = h^ N12``. Otherwise ``B_jk = Q G_jk Q^T`` give
+    ``N11 = B11``, ``N12 = B12 - B11 h^``, ``N22 = B22 - B21 h^ + h^ N12``.
+    """
+    h = w.hinge
+    if articulated:
+        N11 = R_.conjugate(Q, w.G_art, symmetric=True)
+        N12 = R_.times_hat(N11, R_.scale(-1.0, h))  # -N11 h^
+        return N11, N12, R_.hat_times(h, N12)
+    N11 = R_.conjugate(Q, w.G11, symmetric=True)
+    B12 = R_.conjugate(Q, w.G12)
+    N12 = R_.sub9(B12, R_.times_hat(N11, h))
+    B21h = R_.times_hat(R_.transpose(B12), h)
+    N22 = R_.add9(R_.sub9(R_.conjugate(Q, w.G22, symmetric=True), B21h), R_.hat_times(h, N12))
+    return N11, N12, N22
+
+
+def _torso_matrix(c: Constants, Q2: tuple, articulated: bool) -> tuple[tuple, tuple, tuple]:
+    """``M00`` (or the articulated torso inertia) as 3x3 blocks ``[[A, B], [B^T, C]]``."""
+    m, J = c.body_mass, c.body_inertia
+    A: tuple = (m, 0.0, 0.0, 0.0, m, 0.0, 0.0, 0.0, m)
+    B: tuple = (0.0,) * 9
+    C: tuple = J
+    for w, Q in zip(c.wings, Q2, strict=True):
+        N11, N12, N22 = _torso_block(w, Q, articulated)
+        A, B, C = R_.add9(A, N11), R_.add9(B, N12), R_.add9(C, N22)
+    return A, B, C
+
+
+def _transmit(w: WingRows, Q: tuple, f: tuple, m: tuple) -> tuple[tuple, tuple]:
+    """``A_i^T (f, m)``: a wing-frame hinge wrench as a torso wrench (body frame, at the CoM)."""
+    fb = R_.mv(Q, f)
+    return fb, R_.add(R_.cross(w.hinge, fb), R_.mv(Q, m))
+
+
+def _solve_torso(c: Constants, Q2: tuple, rhs: list, wrenches: list, articulated: bool) -> list:
+    """Add the wings' hinge wrenches to ``rhs`` and solve the 6x6 torso system."""
+    r1, r2 = tuple(rhs[:3]), tuple(rhs[3:])
+    for w, Q, (f, m) in zip(c.wings, Q2, wrenches, strict=True):
+        fb, mb = _transmit(w, Q, f, m)
+        r1, r2 = R_.add(r1, fb), R_.add(r2, mb)
+    a, b = R_.solve_block(*_torso_matrix(c, Q2, articulated), r1, r2)
+    return list(a + b)
+
+
+def _external_rows(f0: Any, fw: Any) -> tuple[list, list]:
+    """Split external forces into torso (6) and per-wing (2 x 3) components; ``None`` means zero."""
+    return (list(f0) if f0 is not None else [0.0] * 6,
+            [tuple(fw[3 * i:3 * i + 3]) if fw is not None else (0.0, 0.0, 0.0) for i in range(2)])
+
+
+def torque_driven(c: Constants, Q2: tuple, v: tuple, omega: tuple, Omega2: tuple, Gamma: tuple, g: float,
+                  f0: Any = None, fw: Any = None) -> list:
+    """Torque-driven accelerations ``(v_dot, omega_dot, Omega_dot_L, Omega_dot_R)`` as 12 components.
+
+    ``Q2`` / ``Omega2``: both wings' rotations (9 components each) and rates (3 each); ``f0`` (6) and
+    ``fw`` (6: left then right) are extra generalized forces, ``None`` for none. The wing blocks are
+    eliminated in closed form (a ball joint passes ``G_art`` and ``r_lin - K (r_ang + tau)``).
+    """
+    rhs, tau = _external_rows(f0, fw)
+    b0 = _torso_bias(c, v, omega, Gamma, g)
+    rhs = [a + b for a, b in zip(b0, rhs, strict=True)]
+    bws, wrenches = [], []
+    for w, Q, Om, t in zip(c.wings, Q2, Omega2, tau, strict=True):
+        r_lin, r_ang = _wing_bias(w, Q, v, omega, Om, Gamma, g)
+        bw = R_.add(r_ang, t)
+        bws.append(bw)
+        wrenches.append((R_.sub(r_lin, R_.mv(w.K, bw)), R_.scale(-1.0, t)))
+    a0 = _solve_torso(c, Q2, rhs, wrenches, articulated=True)
+    out = list(a0)
+    for w, Q, bw in zip(c.wings, Q2, bws, strict=True):
+        al, aa = _wing_twist(w.hinge, Q, tuple(a0[:3]), tuple(a0[3:]))
+        out += R_.sub(R_.mv(w.G22_inv, R_.sub(bw, R_.mv(w.G21, al))), aa)
+    return out
+
+
+def shape_driven(c: Constants, Q2: tuple, v: tuple, omega: tuple, Omega2: tuple, Omega_dot2: tuple,
+                 Gamma: tuple, g: float, f0: Any = None, fw: Any = None) -> tuple[list, list]:
+    """Prescribed wing motion: body acceleration (6 components) and joint torques (2 x 3 components)."""
+    rhs, tau_ext = _external_rows(f0, fw)
+    b0 = _torso_bias(c, v, omega, Gamma, g)
+    rhs = [a + b for a, b in zip(b0, rhs, strict=True)]
+    rs, wrenches = [], []
+    for w, Q, Om, dOm in zip(c.wings, Q2, Omega2, Omega_dot2, strict=True):
+        r_lin, r_ang = _wing_bias(w, Q, v, omega, Om, Gamma, g)
+        rs.append(r_ang)
+        cl, ca = R_.mv(w.G12, dOm), R_.mv(w.G22, dOm)
+        wrenches.append((R_.sub(r_lin, cl), R_.sub(r_ang, ca)))
+    a0 = _solve_torso(c, Q2, rhs, wrenches, articulated=False)
+    torques = []
+    for w, Q, dOm, r_ang, t in zip(c.wings, Q2, Omega_dot2, rs, tau_ext, strict=True):
+        al, aa = _wing_twist(w.hinge, Q, tuple(a0[:3]), tuple(a0[3:]))
+        need = R_.add(R_.mv(w.G21, al), R_.mv(w.G22, R_.add(aa, dOm)))
+        torques += R_.sub(need, R_.add(r_ang, t))
+    return a0, torques
+
+
+# --------------------------------------------------------------------------- array front end
+
+
+def _stack(comps: list | tuple, tail: tuple[int, ...]) -> NDArray:
+    """Components back to an array ``(..., *tail)``."""
+    out = np.stack(np.broadcast_arrays(*(np.asarray(x, dtype=float) for x in comps)), axis=-1)
+    return out.reshape(out.shape[:-1] + tail)
+
+
+def _state_rows(state: State) -> tuple[tuple, tuple, tuple, tuple, tuple]:
+    """``Q2, v, omega, Omega2, Gamma`` of a State as components."""
+    Q, Om = np.asarray(state.Q), np.asarray(state.Omega)
+    Q2 = tuple(_rows(Q[..., i, :, :], 2) for i in range(2))
+    Om2 = tuple(_rows(Om[..., i, :], 1) for i in range(2))
+    return Q2, _rows(state.v, 1), _rows(state.omega, 1), Om2, _rows(np.asarray(state.R)[..., 2, :], 1)
+
+
+def twist_to_wings(vehicle: Vehicle, Q: NDArray, a0: NDArray) -> NDArray:
+    """``A_i a0``: a torso twist (or acceleration) ``(..., 6)`` in each wing frame at the hinge, ``(..., 2, 6)``."""
+    a, Q, hinge = _rows(a0, 1), np.asarray(Q), vehicle.arrays.hinge
+    out = [_wing_twist(_rows(hinge[..., i, :], 1), _rows(Q[..., i, :, :], 2), a[:3], a[3:]) for i in range(2)]
+    return np.stack(np.broadcast_arrays(*(_stack(lin + ang, (6,)) for lin, ang in out)), axis=-2)
 
 
 def transmit(vehicle: Vehicle, Q: NDArray, wrench: NDArray) -> NDArray:
@@ -181,108 +338,15 @@ def transmit(vehicle: Vehicle, Q: NDArray, wrench: NDArray) -> NDArray:
     return np.concatenate([f.sum(axis=-2), m.sum(axis=-2)], axis=-1)
 
 
-def twist_to_wings(vehicle: Vehicle, Q: NDArray, a0: NDArray) -> NDArray:
-    """``A_i a0``: a torso twist (or acceleration) ``(..., 6)`` in each wing frame at the hinge, ``(..., 2, 6)``."""
-    Qt = np.swapaxes(Q, -1, -2)
-    lin = a0[..., None, :3] + _cross(a0[..., None, 3:], vehicle.arrays.hinge)
-    return np.concatenate(np.broadcast_arrays(_mv(Qt, lin), _mv(Qt, a0[..., None, 3:])), axis=-1)
-
-
-def _right_const(X: NDArray, M: NDArray) -> NDArray:
-    """``X @ M`` for stacks ``X (..., 2, 3, 3)``; a constant ``M (2, 3, 3)`` becomes one GEMM per wing."""
-    if M.ndim == 3 and X.ndim > 3 and X.size > 4 * _SMALL:
-        return np.stack([(X[..., i, :, :].reshape(-1, 3) @ M[i]).reshape(X[..., i, :, :].shape)
-                         for i in range(2)], axis=-3)
-    return X @ M
-
-
-def articulated_inertia(vehicle: Vehicle, inertia: Inertia, Q: NDArray) -> NDArray:
-    """Torso inertia with the wings' articulated inertia at torque-free hinges, ``(..., 6, 6)``.
-
-    ``M00 - sum_i M0w_i M_ww_i^-1 M0w_i^T = G0 + sum_i [[C, -C h^], [h^ C, -h^ C h^]]`` with
-    ``C = Q_i G_art Q_i^T`` (the Schur complement of the constant wing blocks).
-    """
-    Qt = np.swapaxes(Q, -1, -2)
-    C = _right_const(Q, inertia.G_art) @ Qt
-    hx = hat(vehicle.arrays.hinge)
-    Ch = _right_const(C, hx)  # C h^
-    hC = -np.swapaxes(Ch, -1, -2)  # h^ C (C symmetric, h^ skew)
-    hCh = _right_const(hC, hx)
-    M = np.empty(np.broadcast_shapes(C.shape[:-3], vehicle.arrays.body_spatial_inertia.shape[:-2]) + (6, 6))
-    M[..., :3, :3] = C.sum(axis=-3)
-    M[..., :3, 3:] = -Ch.sum(axis=-3)
-    M[..., 3:, :3] = hC.sum(axis=-3)
-    M[..., 3:, 3:] = -hCh.sum(axis=-3)
-    return M + vehicle.arrays.body_spatial_inertia
-
-
-def mass_blocks(vehicle: Vehicle, inertia: Inertia, Q: NDArray) -> tuple[NDArray, NDArray]:
-    """``M00 (..., 6, 6)`` and the coupling blocks ``M0w (..., 2, 6, 3)`` of the mass matrix."""
-    A = _adjoint_inverse(Q, vehicle.arrays.hinge)
-    At = np.swapaxes(A, -1, -2)
-    G = inertia.G
-    M00 = (At @ (G @ A)).sum(axis=-3) + vehicle.arrays.body_spatial_inertia
-    return M00, At @ G[..., :, 3:]
-
-
-def solve_spd(M: NDArray, b: NDArray) -> NDArray:
-    """Solve ``M x = b`` for stacks of symmetric positive-definite matrices ``(..., n, n)``.
-
-    Large stacks use a Cholesky factorization written over the stack (a few
-    hundred array operations instead of one LAPACK call per matrix); small ones,
-    and any stack whose factorization meets a non-positive pivot, use
-    ``numpy.linalg.solve``.
-    """
-    n = M.shape[-1]
-    if b.size < n * 512:  # below ~512 systems one LAPACK call each is faster
-        return np.linalg.solve(M, b[..., None])[..., 0]
-    shape = np.broadcast_shapes(M.shape[:-2], b.shape[:-1])
-    Mt = np.moveaxis(np.broadcast_to(M, shape + (n, n)), (-2, -1), (0, 1))  # (n, n, ...)
-    y = list(np.moveaxis(np.broadcast_to(b, shape + (n,)), -1, 0))
-    L = [[None] * n for _ in range(n)]
-    for j in range(n):
-        d = Mt[j, j] - sum(L[j][k] * L[j][k] for k in range(j)) if j else Mt[j, j]
-        if np.any(d <= 0):
-            return np.linalg.solve(M, b[..., None])[..., 0]
-        L[j][j] = np.sqrt(d)
-        inv = 1.0 / L[j][j]
-        for i in range(j + 1, n):
-            acc = Mt[i, j] - sum(L[i][k] * L[j][k] for k in range(j)) if j else Mt[i, j]
-            L[i][j] = acc * inv
-    for i in range(n):  # forward: L z = b
-        acc = y[i] - sum(L[i][k] * y[k] for k in range(i)) if i else y[i]
-        y[i] = acc / L[i][i]
-    for i in range(n - 1, -1, -1):  # backward: L^T x = z
-        acc = y[i] - sum(L[k][i] * y[k] for k in range(i + 1, n)) if i < n - 1 else y[i]
-        y[i] = acc / L[i][i]
-    return np.stack(y, axis=-1)
-
-
-def solve_torque_driven(vehicle: Vehicle, inertia: Inertia, Q: NDArray, B: Bias,
-                        f0: NDArray | float, fw: NDArray | float) -> NDArray:
-    """``xi_dot (..., 12)`` by eliminating the constant wing blocks (articulated-body form)."""
-    bw = B.r[..., 3:] + fw  # wing rows
-    rhs = B.b_torso + f0 + transmit(
-        vehicle, Q, np.concatenate(np.broadcast_arrays(B.r[..., :3] - _mv(inertia.K, bw), B.r[..., 3:] - bw),
-                                   axis=-1))
-    a0 = solve_spd(articulated_inertia(vehicle, inertia, Q), rhs)
-    Aa = twist_to_wings(vehicle, Q, a0)
-    aw = _mv(inertia.G22_inv, bw - _mv(inertia.G[..., 3:, :3], Aa[..., :3])) - Aa[..., 3:]
-    return np.concatenate(np.broadcast_arrays(a0, aw.reshape(aw.shape[:-2] + (6,))), axis=-1)
-
-
-def solve_shape_driven(vehicle: Vehicle, inertia: Inertia, Q: NDArray, B: Bias, Omega_dot: NDArray,
-                       f0: NDArray | float, fw: NDArray | float) -> tuple[NDArray, NDArray]:
-    """Body acceleration ``(..., 6)`` and the joint torques ``(..., 2, 3)`` for a prescribed ``Omega_dot``."""
-    G = inertia.G
-    coupling = np.concatenate(np.broadcast_arrays(_mv(G[..., :3, 3:], Omega_dot), _mv(G[..., 3:, 3:], Omega_dot)),
-                              axis=-1)
-    rhs = B.b_torso + f0 + transmit(vehicle, Q, B.r - coupling)
-    M00, _ = mass_blocks(vehicle, inertia, Q)
-    a0 = solve_spd(M00, rhs)
-    Aa = twist_to_wings(vehicle, Q, a0)
-    tau = _mv(G[..., 3:, :3], Aa[..., :3]) + _mv(G[..., 3:, 3:], Aa[..., 3:] + Omega_dot) - (B.r[..., 3:] + fw)
-    return a0, tau
+def _torso_inertia(vehicle: Vehicle, inertia: Inertia, Q: NDArray, articulated: bool) -> NDArray:
+    """``M00`` (or the articulated torso inertia), ``(..., 6, 6)``."""
+    Q = np.asarray(Q)
+    A, B, C = _torso_matrix(constants(vehicle, inertia), tuple(_rows(Q[..., i, :, :], 2) for i in range(2)),
+                            articulated)
+    Bt = R_.transpose(B)
+    full = [blk[3 * (i % 3) + j] for i, (left, right) in enumerate([(A, B)] * 3 + [(Bt, C)] * 3)
+            for blk, j in [(left, 0), (left, 1), (left, 2), (right, 0), (right, 1), (right, 2)]]
+    return _stack(full, (6, 6))
 
 
 # --------------------------------------------------------------------------- checks
@@ -323,6 +387,13 @@ def external_forces(vehicle: Vehicle, state: State, generalized_force: ArrayLike
     return split_generalized_force(np.asarray(total))
 
 
+def _force_rows(f0: NDArray | float, fw: NDArray | float) -> tuple[tuple | None, tuple | None]:
+    """Components of the torso ``(..., 6)`` and wing ``(..., 2, 3)`` forces (``None`` for a scalar zero)."""
+    f0r = None if np.ndim(f0) == 0 else _rows(np.asarray(f0), 1)
+    fwr = None if np.ndim(fw) == 0 else _rows(np.asarray(fw), 2)
+    return f0r, fwr
+
+
 def _gravity(gravity: object) -> float:
     return val.real_scalar("gravity", gravity)
 
@@ -355,15 +426,18 @@ def mass_matrix(vehicle: Vehicle, Q: ArrayLike, *, aero: Any = None) -> NDArray:
     if Q.shape[-3:] != (2, 3, 3):
         raise ValueError(f"Q must have shape (..., 2, 3, 3), got {Q.shape}")
     inertia = wing_inertia(vehicle, aero)
-    M00, M0w = mass_blocks(vehicle, inertia, Q)
-    Mww = np.broadcast_to(inertia.G[..., 3:, 3:], M0w.shape[:-3] + (2, 3, 3))
-    M = np.zeros(M0w.shape[:-3] + (12, 12))
+    M00 = _torso_inertia(vehicle, inertia, Q, articulated=False)
+    G = inertia.G
+    QG12 = Q @ G[..., :3, 3:]
+    M0w = np.concatenate([QG12, hat(vehicle.arrays.hinge) @ QG12 + Q @ G[..., 3:, 3:]], axis=-2)  # A^T G[:, 3:]
+    batch = np.broadcast_shapes(M00.shape[:-2], M0w.shape[:-3])
+    M = np.zeros(batch + (12, 12))
     M[..., :6, :6] = M00
     for i in range(2):
         s = slice(6 + 3 * i, 9 + 3 * i)
         M[..., :6, s] = M0w[..., i, :, :]
         M[..., s, :6] = np.swapaxes(M0w[..., i, :, :], -1, -2)
-        M[..., s, s] = Mww[..., i, :, :]
+        M[..., s, s] = G[..., i, 3:, 3:]
     return M
 
 
@@ -400,10 +474,10 @@ def accelerations(vehicle: Vehicle, state: State, wing_torques: ArrayLike | None
     f0, fw = external_forces(vehicle, state, generalized_force, aero, t)
     if wing_torques is not None:
         fw = fw + val.real_array("wing_torques", wing_torques, (2, 3))
-    inertia = wing_inertia(vehicle, aero)
-    Q = np.asarray(state.Q)
-    B = bias(vehicle, inertia, Q, state.v, state.omega, state.Omega, state.Gamma, g)
-    return solve_torque_driven(vehicle, inertia, Q, B, f0, fw)
+    c = constants(vehicle, wing_inertia(vehicle, aero))
+    Q2, v, om, Om2, Gamma = _state_rows(state)
+    f0r, fwr = _force_rows(f0, fw)
+    return _stack(torque_driven(c, Q2, v, om, Om2, Gamma, g, f0r, fwr), (12,))
 
 
 def shape_driven_accelerations(vehicle: Vehicle, state: State, Omega_dot: ArrayLike,
@@ -430,10 +504,12 @@ def shape_driven_accelerations(vehicle: Vehicle, state: State, Omega_dot: ArrayL
     g = _gravity(gravity)
     Od = val.real_array("Omega_dot", Omega_dot, (2, 3))
     f0, fw = external_forces(vehicle, state, generalized_force, aero, t)
-    inertia = wing_inertia(vehicle, aero)
-    Q = np.asarray(state.Q)
-    B = bias(vehicle, inertia, Q, state.v, state.omega, state.Omega, state.Gamma, g)
-    return solve_shape_driven(vehicle, inertia, Q, B, Od, f0, fw)
+    c = constants(vehicle, wing_inertia(vehicle, aero))
+    Q2, v, om, Om2, Gamma = _state_rows(state)
+    f0r, fwr = _force_rows(f0, fw)
+    dOm2 = tuple(_rows(Od[..., i, :], 1) for i in range(2))
+    a0, tau = shape_driven(c, Q2, v, om, Om2, dOm2, Gamma, g, f0r, fwr)
+    return _stack(a0, (6,)), _stack(tau, (2, 3))
 
 
 def _wing_twists(vehicle: Vehicle, state: State) -> NDArray:

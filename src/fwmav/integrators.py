@@ -6,13 +6,23 @@ A *Lie system* is a vector field
 
 ``f(t, rotations, vectors) -> (rates, vector_rates)``
 
-with ``rotations`` of shape ``(..., k, 3, 3)``, ``vectors`` ``(..., n)``; it
-returns the left-trivialized angular rates ``(..., k, 3)`` (``Rdot_j = R_j
-hat(rate_j)``) and ``vector_rates`` ``(..., n)``. The steppers know nothing
-else about the problem (wings, aerodynamics, ...). Rotations are updated only
-by right multiplication with :func:`fwmav.lie.exp_so3` and never
-re-orthonormalized; the Euclidean part is advanced by the same Runge-Kutta
-tableau.
+on ``SO(3)^k x R^n``. The public :func:`step` takes the natural layout:
+``rotations`` of shape ``(..., k, 3, 3)`` and ``vectors`` ``(..., n)``, and
+``f`` returns the left-trivialized angular rates ``(..., k, 3)`` (``Rdot_j =
+R_j hat(rate_j)``) and ``vector_rates`` ``(..., n)``.
+
+Internally (:func:`rkmk_stages`, :class:`AdaptiveLieSolver`, and the
+simulation) the *solver layout* puts the components first and the batch last:
+rotations ``(k, 9, ...)`` (row-major entries), rates ``(k, 3, ...)``, vectors
+``(n, ...)``. Every component is then one contiguous array over the batch, and
+for a single system (no batch axes) the exponentials and Jacobians run on
+Python floats (see :mod:`fwmav._rows`). :func:`to_solver_layout` and
+:func:`from_solver_layout` convert.
+
+The steppers know nothing else about the problem (wings, aerodynamics, ...).
+Rotations are updated only by right multiplication with the exponential and
+never re-orthonormalized; the Euclidean part is advanced by the same
+Runge-Kutta tableau.
 
 Methods
 -------
@@ -50,10 +60,11 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
-from .lie import exp_so3, right_jacobian_inv_apply
+from . import _rows as R_
+from .lie import _exp_rows, _jr_inv_rows
 
-__all__ = ["Tableau", "TABLEAUS", "FIXED_STEP", "LieSystem", "step", "rkmk_step", "rkmk_stages", "cg_step",
-           "get_tableau", "AdaptiveLieSolver"]
+__all__ = ["Tableau", "TABLEAUS", "FIXED_STEP", "LieSystem", "step", "rkmk_stages", "get_tableau",
+           "AdaptiveLieSolver", "to_solver_layout", "from_solver_layout"]
 
 #: ``f(t, rotations, vectors) -> (rates, vector_rates)``
 LieSystem = Callable[[float, NDArray, NDArray], tuple[NDArray, NDArray]]
@@ -114,6 +125,14 @@ class Tableau:
                     raise ValueError(f"tableau {self.name}: {k} must have {s} rows")
                 v.setflags(write=False)
                 object.__setattr__(self, k, v)
+
+        # Nonzero coefficients as Python floats, for the hot path (zero terms are skipped).
+        nz = lambda row: tuple((j, float(x)) for j, x in enumerate(row) if x != 0.0)  # noqa: E731
+        object.__setattr__(self, "_a_nz", tuple(nz(a[i, :i]) for i in range(s)))
+        object.__setattr__(self, "_b_nz", nz(b))
+        object.__setattr__(self, "_c", tuple(float(x) for x in c))
+        if self.b_error is not None:
+            object.__setattr__(self, "_e_nz", nz(self.b_error))
 
     @property
     def fsal(self) -> bool:
@@ -203,12 +222,53 @@ def get_tableau(method: str | Tableau) -> Tableau:
         raise ValueError(f"unknown method {method!r}; valid methods are {valid}") from None
 
 
-def _combine(coef: NDArray, ks: list[NDArray]) -> NDArray:
-    out = coef[0] * ks[0]
-    for cj, kj in zip(coef[1:], ks[1:], strict=True):
-        if cj != 0.0:
-            out = out + cj * kj
+def _combine(pairs: tuple, ks: list[NDArray], h: float) -> NDArray:
+    """``h sum_j c_j ks[j]`` over the nonzero ``(j, c_j)`` pairs of a tableau row."""
+    (j0, c0), *rest = pairs
+    out = (h * c0) * ks[j0]
+    for j, c in rest:
+        out += (h * c) * ks[j]
     return out
+
+
+# --------------------------------------------------------------------------- layout
+
+
+def to_solver_layout(rotations: NDArray, vectors: NDArray) -> tuple[NDArray, NDArray]:
+    """Natural ``(..., k, 3, 3)``, ``(..., n)`` to solver layout ``(k, 9, ...)``, ``(n, ...)`` (contiguous)."""
+    rot = np.asarray(rotations, dtype=float)
+    r = rot.reshape(rot.shape[:-2] + (9,))
+    return (np.ascontiguousarray(np.moveaxis(r, (-2, -1), (0, 1))),
+            np.ascontiguousarray(np.moveaxis(np.asarray(vectors, dtype=float), -1, 0)))
+
+
+def from_solver_layout(rotations: NDArray, vectors: NDArray) -> tuple[NDArray, NDArray]:
+    """Inverse of :func:`to_solver_layout` (views where possible)."""
+    r = np.moveaxis(rotations, (0, 1), (-2, -1))
+    return r.reshape(r.shape[:-1] + (3, 3)), np.moveaxis(vectors, 0, -1)
+
+
+def _rate_rows(rates: NDArray) -> NDArray:
+    return np.moveaxis(rates, (-2, -1), (0, 1))
+
+
+def exp_right(rotations: NDArray, sigma: NDArray) -> NDArray:
+    """``R_j exp(hat(sigma_j))`` in solver layout: ``(k, 9, ...)`` times ``(k, 3, ...)``."""
+    if sigma.ndim == 2:  # one system: Python floats
+        return np.array([R_.mm(r, _exp_rows(w)) for r, w in zip(rotations.tolist(), sigma.tolist(), strict=True)])
+    E = _exp_rows((sigma[:, 0], sigma[:, 1], sigma[:, 2]))
+    return np.stack(R_.mm(tuple(rotations[:, j] for j in range(9)), E), axis=1)
+
+
+def _jr_inv(sigma: NDArray, rates: NDArray) -> NDArray:
+    """``J_r^{-1}(sigma_j) rate_j`` in solver layout."""
+    if sigma.ndim == 2:
+        return np.array([_jr_inv_rows(w, u) for w, u in zip(sigma.tolist(), rates.tolist(), strict=True)])
+    return np.stack(_jr_inv_rows((sigma[:, 0], sigma[:, 1], sigma[:, 2]), (rates[:, 0], rates[:, 1], rates[:, 2])),
+                    axis=1)
+
+
+# --------------------------------------------------------------------------- steps
 
 
 class StageData(NamedTuple):
@@ -224,62 +284,72 @@ class StageData(NamedTuple):
 
 def rkmk_stages(f: LieSystem, t: float, rotations: NDArray, vectors: NDArray, h: float, tab: Tableau,
                 first: tuple[NDArray, NDArray] | None = None) -> StageData:
-    """The stages of one Runge-Kutta-Munthe-Kaas step (``first`` reuses an FSAL evaluation)."""
+    """The stages of one Runge-Kutta-Munthe-Kaas step, solver layout (``first`` reuses an FSAL evaluation).
+
+    ``R_i = R exp(sigma_i)``, ``sigma_i = h sum_j a_ij K_j``, ``K_i = J_r^{-1}(sigma_i) f_i``.
+    """
     K: list[NDArray] = []
     L: list[NDArray] = []
     last: tuple[NDArray, NDArray] = (np.empty(0), np.empty(0))
     for i in range(tab.stages):
+        pairs = tab._a_nz[i]
         if i == 0:
             rates, dy = first if first is not None else f(t, rotations, vectors)
             K.append(rates)
+        elif not pairs:
+            rates, dy = f(t + tab._c[i] * h, rotations, vectors)
+            K.append(rates)
         else:
-            sigma = h * _combine(tab.a[i, :i], K)
-            rates, dy = f(t + tab.c[i] * h, rotations @ exp_so3(sigma), vectors + h * _combine(tab.a[i, :i], L))
-            K.append(right_jacobian_inv_apply(sigma, rates))
+            sigma = _combine(pairs, K, h)
+            rates, dy = f(t + tab._c[i] * h, exp_right(rotations, sigma), vectors + _combine(pairs, L, h))
+            K.append(_jr_inv(sigma, rates))
         L.append(dy)
         last = (rates, dy)
-    return StageData(K, L, h * _combine(tab.b, K), vectors + h * _combine(tab.b, L), last)
+    return StageData(K, L, _combine(tab._b_nz, K, h), vectors + _combine(tab._b_nz, L, h), last)
 
 
-def rkmk_step(f: LieSystem, t: float, rotations: NDArray, vectors: NDArray, h: float,
-              tab: Tableau) -> tuple[NDArray, NDArray]:
-    """One Runge-Kutta-Munthe-Kaas step: ``R_i = R exp(sigma_i)``, ``K_i = J_r^{-1}(sigma_i) f_i``."""
-    st = rkmk_stages(f, t, rotations, vectors, h, tab)
-    return rotations @ exp_so3(st.sigma), st.vectors
-
-
-def _exp_product(rotations: NDArray, h: float, coef: NDArray, K: list[NDArray]) -> NDArray:
-    """``R exp(h c_1 K_1) exp(h c_2 K_2) ...`` (zero coefficients skipped; one exp call)."""
-    idx = [j for j, cj in enumerate(coef) if cj != 0.0]
-    if not idx:
-        return rotations
-    E = exp_so3(np.stack([(h * coef[j]) * K[j] for j in idx]))
+def _exp_product(rotations: NDArray, h: float, pairs: tuple, K: list[NDArray]) -> NDArray:
+    """``R exp(h c_1 K_1) exp(h c_2 K_2) ...`` over the nonzero ``(j, c_j)``."""
     out = rotations
-    for m in range(len(idx)):
-        out = out @ E[m]
+    for j, c in pairs:
+        out = exp_right(out, (h * c) * K[j])
     return out
 
 
-def cg_step(f: LieSystem, t: float, rotations: NDArray, vectors: NDArray, h: float,
-            tab: Tableau) -> tuple[NDArray, NDArray]:
+def _cg_step(f: LieSystem, t: float, rotations: NDArray, vectors: NDArray, h: float,
+             tab: Tableau) -> tuple[NDArray, NDArray]:
     """One Crouch-Grossman step: ``R_i = R exp(h a_i1 K_1) ... exp(h a_i,i-1 K_i-1)``."""
     K: list[NDArray] = []
     L: list[NDArray] = []
     for i in range(tab.stages):
-        Ri = _exp_product(rotations, h, tab.a[i, :i], K)
-        yi = vectors if i == 0 else vectors + h * _combine(tab.a[i, :i], L)
-        rates, dy = f(t + tab.c[i] * h, Ri, yi)
+        pairs = tab._a_nz[i]
+        Ri = _exp_product(rotations, h, pairs, K)
+        yi = vectors + _combine(pairs, L, h) if pairs else vectors
+        rates, dy = f(t + tab._c[i] * h, Ri, yi)
         K.append(rates)
         L.append(dy)
-    return _exp_product(rotations, h, tab.b, K), vectors + h * _combine(tab.b, L)
+    return _exp_product(rotations, h, tab._b_nz, K), vectors + _combine(tab._b_nz, L, h)
+
+
+def solver_step(f: LieSystem, t: float, rotations: NDArray, vectors: NDArray, h: float,
+                tab: Tableau) -> tuple[NDArray, NDArray]:
+    """One step of size ``h`` in solver layout."""
+    if tab.family == "cg":
+        return _cg_step(f, t, rotations, vectors, h, tab)
+    st = rkmk_stages(f, t, rotations, vectors, h, tab)
+    return exp_right(rotations, st.sigma), st.vectors
 
 
 def step(f: LieSystem, t: float, rotations: NDArray, vectors: NDArray, h: float,
          tab: Tableau) -> tuple[NDArray, NDArray]:
-    """Advance a Lie system by one step of size ``h`` with tableau ``tab``."""
-    if tab.family == "cg":
-        return cg_step(f, t, rotations, vectors, h, tab)
-    return rkmk_step(f, t, rotations, vectors, h, tab)
+    """Advance a Lie system (natural layout, see the module docstring) by one step of size ``h``."""
+
+    def g(tt: float, r: NDArray, y: NDArray) -> tuple[NDArray, NDArray]:
+        rates, dy = f(tt, *from_solver_layout(r, y))
+        return _rate_rows(np.asarray(rates, dtype=float)), np.moveaxis(np.asarray(dy, dtype=float), -1, 0)
+
+    r, y = solver_step(g, t, *to_solver_layout(rotations, vectors), h, tab)
+    return from_solver_layout(r, y)
 
 
 class AdaptiveLieSolver:
@@ -289,7 +359,7 @@ class AdaptiveLieSolver:
     ----------
     f : LieSystem
     t0 : float
-    rotations, vectors : arrays ``(B..., k, 3, 3)``, ``(B..., n)``
+    rotations, vectors : arrays ``(k, 9, B...)``, ``(n, B...)`` (solver layout)
     t_bound : float
     tableau : Tableau
         With ``b_error`` (and ``dense`` for dense output).
@@ -323,7 +393,6 @@ class AdaptiveLieSolver:
         self.n_accepted = 0
         self.n_rejected = 0
         self._fsal = self._eval(self.t, rotations, vectors)
-        self._nb = vectors.ndim - 1  # batch axes
         self.h = first_step if first_step is not None else self._initial_step()
         self.last: tuple[float, float, NDArray, NDArray, StageData] | None = None
 
@@ -335,9 +404,9 @@ class AdaptiveLieSolver:
         """Per-vehicle RMS norm of the scaled components, batch shape."""
         r = rot_part / (self.atol + self.rtol)
         v = vec_part / vec_scale
-        nr = int(np.prod(rot_part.shape[-2:]))
-        nv = vec_part.shape[-1]
-        ss = np.sum(r * r, axis=(-2, -1)) + np.sum(v * v, axis=-1)
+        nr = rot_part.shape[0] * rot_part.shape[1]
+        nv = vec_part.shape[0]
+        ss = np.sum(r * r, axis=(0, 1)) + np.sum(v * v, axis=0)
         return np.sqrt(ss / (nr + nv))
 
     def _initial_step(self) -> float:
@@ -350,7 +419,7 @@ class AdaptiveLieSolver:
         d1 = float(np.max(self._norm(rates, dy, scale)))
         h0 = 1e-6 if d0 < 1e-5 or d1 < 1e-5 else 0.01 * d0 / d1
         h0 = min(h0, span, self.max_step)
-        r1, y1 = self.rotations @ exp_so3(h0 * rates), self.vectors + h0 * dy
+        r1, y1 = exp_right(self.rotations, h0 * rates), self.vectors + h0 * dy
         rates1, dy1 = self._eval(self.t + h0, r1, y1)
         d2 = float(np.max(self._norm(rates1 - rates, dy1 - dy, scale))) / h0
         order = self.tab.order
@@ -370,8 +439,8 @@ class AdaptiveLieSolver:
             if self.t + h > self.t_bound or self.t_bound - (self.t + h) < 1e-12 * h:
                 h = self.t_bound - self.t
             st = rkmk_stages(self._eval, self.t, self.rotations, self.vectors, h, self.tab, self._fsal)
-            err_rot = h * _combine(self.tab.b_error, st.K)
-            err_vec = h * _combine(self.tab.b_error, st.L)
+            err_rot = _combine(self.tab._e_nz, st.K, h)
+            err_vec = _combine(self.tab._e_nz, st.L, h)
             scale = self.atol + self.rtol * np.maximum(np.abs(self.vectors), np.abs(st.vectors))
             norm = self._norm(err_rot, err_vec, scale)
             err = float(np.max(norm)) if norm.size else 0.0
@@ -383,7 +452,7 @@ class AdaptiveLieSolver:
             self.n_rejected += 1
             h *= max(self.MIN_FACTOR, self.SAFETY * err**exponent)
         t_old, R_old, y_old = self.t, self.rotations, self.vectors
-        self.rotations = R_old @ exp_so3(st.sigma)
+        self.rotations = exp_right(R_old, st.sigma)
         self.vectors = st.vectors
         self.t = t_old + h if self.t_bound - (t_old + h) > 1e-12 * h else self.t_bound
         self.n_accepted += 1
@@ -396,14 +465,14 @@ class AdaptiveLieSolver:
         return True
 
     def dense(self, t: NDArray) -> tuple[NDArray, NDArray]:
-        """Rotations and vectors at times ``t`` (1-d) inside the last step: ``(len(t), B..., ...)``."""
+        """Rotations ``(len(t), k, 9, B...)`` and vectors ``(len(t), n, B...)`` at times ``t`` in the last step."""
         if self.last is None or self.tab.dense is None:
             raise RuntimeError("no step with dense output yet")
         t_old, h, R_old, y_old, st = self.last
         theta = (np.asarray(t, dtype=float) - t_old) / h
         powers = theta[:, None] ** np.arange(1, self.tab.dense.shape[1] + 1)  # (m, q)
         coef = powers @ self.tab.dense.T  # (m, s)
-        Ks, Ls = np.stack(st.K), np.stack(st.L)  # (s, ...)
-        sig = h * np.tensordot(coef, Ks, axes=(1, 0))
-        vec = y_old + h * np.tensordot(coef, Ls, axes=(1, 0))
-        return R_old @ exp_so3(sig), vec
+        sig = h * np.tensordot(coef, np.stack(st.K), axes=(1, 0))  # (m, k, 3, B...)
+        vec = y_old + h * np.tensordot(coef, np.stack(st.L), axes=(1, 0))
+        rot = exp_right(R_old[:, :, None], np.moveaxis(sig, 0, 2))  # time axis into the batch
+        return np.moveaxis(rot, 2, 0), vec

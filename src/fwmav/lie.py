@@ -42,6 +42,7 @@ from __future__ import annotations
 import math
 from fractions import Fraction
 from math import factorial
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -160,6 +161,39 @@ def _coefficients(theta: NDArray, which: str) -> dict[str, NDArray]:
     return out
 
 
+def _coef(which: str, t2: Any) -> Any:
+    """Coefficient ``which`` of the angle whose square is ``t2`` (a float or an array)."""
+    if isinstance(t2, float):
+        return _scalar(which, math.sqrt(t2)) if t2 >= 0.0 else math.nan
+    return _coefficients(np.sqrt(t2), which)[which]
+
+
+def _exp_rows(w: tuple) -> tuple:
+    """Rodrigues' formula on components: ``w`` 3 components -> 9 entries of ``exp(hat(w))``, row-major.
+
+    Components are floats or arrays of one shape (see :mod:`fwmav._rows`); hot-path helper.
+    """
+    w0, w1, w2 = w
+    x00, x11, x22, x01, x02, x12 = w0 * w0, w1 * w1, w2 * w2, w0 * w1, w0 * w2, w1 * w2
+    t2 = x00 + x11 + x22
+    a, b = _coef("A", t2), _coef("B", t2)
+    aw0, aw1, aw2 = a * w0, a * w1, a * w2
+    bx01, bx02, bx12 = b * x01, b * x02, b * x12
+    return (1.0 - b * (x11 + x22), bx01 - aw2, bx02 + aw1,
+            bx01 + aw2, 1.0 - b * (x00 + x22), bx12 - aw0,
+            bx02 - aw1, bx12 + aw0, 1.0 - b * (x00 + x11))
+
+
+def _jr_inv_rows(w: tuple, u: tuple) -> tuple:
+    """``J_r^{-1}(w) u = u + w x u / 2 + D(|w|) w x (w x u)`` on components (hot-path helper)."""
+    w0, w1, w2 = w
+    d = _coef("D", w0 * w0 + w1 * w1 + w2 * w2)
+    c0, c1, c2 = w1 * u[2] - w2 * u[1], w2 * u[0] - w0 * u[2], w0 * u[1] - w1 * u[0]
+    return (u[0] + 0.5 * c0 + d * (w1 * c2 - w2 * c1),
+            u[1] + 0.5 * c1 + d * (w2 * c0 - w0 * c2),
+            u[2] + 0.5 * c2 + d * (w0 * c1 - w1 * c0))
+
+
 def _as_vec(w: ArrayLike, name: str = "w") -> NDArray:
     w = np.asarray(w, dtype=float)
     if w.ndim < 1 or w.shape[-1] != 3:
@@ -253,8 +287,8 @@ def exp_so3(w: ArrayLike) -> NDArray:
     ndarray, shape (..., 3, 3)
     """
     w = _as_vec(w)
-    c = _coefficients(np.sqrt(_sqnorm(w)), "AB")
-    return _poly(w, c["A"], c["B"])
+    E = _exp_rows((w[..., 0], w[..., 1], w[..., 2]))
+    return np.stack(np.broadcast_arrays(*E), axis=-1).reshape(w.shape[:-1] + (3, 3))
 
 
 def left_jacobian_so3(w: ArrayLike) -> NDArray:
@@ -306,9 +340,8 @@ def right_jacobian_inv_apply(w: NDArray, u: NDArray) -> NDArray:
 
     ``w`` and ``u`` have shape ``(..., 3)``; no input validation.
     """
-    d = _coefficients(np.sqrt(_sqnorm(w)), "D")["D"][..., None]
-    wu = cross(w, u)
-    return u + 0.5 * wu + d * cross(w, wu)
+    w, u = np.broadcast_arrays(w, u)
+    return np.stack(_jr_inv_rows((w[..., 0], w[..., 1], w[..., 2]), (u[..., 0], u[..., 1], u[..., 2])), axis=-1)
 
 
 def quaternion_from_so3(R: ArrayLike) -> NDArray:

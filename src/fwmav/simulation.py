@@ -22,9 +22,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from . import _rows as R_
 from . import _validation as val
 from . import dynamics as dyn
-from .integrators import Tableau, get_tableau, step
+from .integrators import Tableau, get_tableau, solver_step, to_solver_layout
 from .state import State
 from .vehicle import Vehicle
 
@@ -115,8 +116,17 @@ class Trajectory:
 _TorqueFn = Callable[[float, State], ArrayLike]
 
 
+def _split(a: NDArray) -> list:
+    """Components of a solver-layout array: Python floats for one vehicle, row views for a batch."""
+    return a.tolist() if a.ndim == 1 else list(a)
+
+
 class _Problem:
-    """The Lie system of one run (mode, forces, bookkeeping); no validation inside."""
+    """The Lie system of one run in solver layout (mode, forces, bookkeeping); no validation inside.
+
+    Rotations ``(k, 9, *batch)``: the torso ``R`` and (torque-driven) the wings ``Q_L, Q_R``;
+    vectors ``(n, *batch)``: ``x, v, omega`` and (torque-driven) ``Omega_L, Omega_R``.
+    """
 
     def __init__(self, vehicle: Vehicle, aero: Any, gravity: float, kinematics: Any,
                  torques: NDArray | _TorqueFn | None, batch: tuple[int, ...]) -> None:
@@ -126,22 +136,35 @@ class _Problem:
         self.kin = kinematics
         self.torques = torques
         self.batch = batch
-        self.inertia = dyn.wing_inertia(vehicle, aero)
+        self.consts = dyn.constants(vehicle, dyn.wing_inertia(vehicle, aero))
         self.shape_mode = kinematics is not None
+        self._torque_rows = None if torques is None or callable(torques) else dyn._rows(
+            np.broadcast_to(torques, batch + (2, 3)) if batch else torques, 2)
 
     # -- forces -------------------------------------------------------------
+    def state(self, R: NDArray, x: NDArray, Q: NDArray, v: NDArray, om: NDArray, Om: NDArray) -> State:
+        """A State (natural layout) from solver-layout parts ``R (9, ...)``, ``Q (2, 9, ...)`` etc."""
+        if not self.batch:  # one vehicle: the layouts coincide up to reshapes
+            return State._unchecked(R.reshape(3, 3), x, Q.reshape(2, 3, 3), v, om, Om)
+        R = np.moveaxis(R, 0, -1).reshape(self.batch + (3, 3))
+        Q = np.moveaxis(Q, (0, 1), (-2, -1)).reshape(Q.shape[2:] + (2, 3, 3))
+        Om = np.moveaxis(Om, (0, 1), (-2, -1))
+        return State._unchecked(R, np.moveaxis(x, 0, -1), Q, np.moveaxis(v, 0, -1), np.moveaxis(om, 0, -1), Om)
+
     def _external(self, t: float, st: State | None) -> tuple[Any, Any]:
-        f0: Any = 0.0
-        fw: Any = 0.0
+        """Torso (6) and wing (6) force components, ``None`` where zero."""
+        f0 = fw = None
         if self.aero is not None:
             gf = np.asarray(self.aero.generalized_force(self.vehicle, st, t), dtype=float)
-            f0, fw = dyn.split_generalized_force(gf)
+            rows = dyn._rows(gf, 1)
+            f0, fw = rows[:6], rows[6:]
         if self.torques is not None:
-            fw = fw + self.torque_at(t, st)
+            tau = self._torque_rows if self._torque_rows is not None else dyn._rows(self.torque_at(t, st), 2)
+            fw = tau if fw is None else tuple(a + b for a, b in zip(fw, tau, strict=True))
         return f0, fw
 
     def torque_at(self, t: float, st: State | None) -> NDArray:
-        """The applied joint torques (constant, or the callable's checked value)."""
+        """The applied joint torques (constant, or the callable's checked value), natural layout."""
         if self.torques is None:
             return np.zeros(self.batch + (2, 3))
         if not callable(self.torques):
@@ -159,30 +182,39 @@ class _Problem:
         return np.asarray(Q, float), np.asarray(Om, float), np.asarray(dOm, float)
 
     # -- vector fields ------------------------------------------------------
-    def shape_eval(self, t: float, R: NDArray, x: NDArray, v: NDArray, om: NDArray
-                   ) -> tuple[NDArray, NDArray, NDArray, NDArray]:
-        """Body acceleration, actuator torques, and the prescribed ``Q``, ``Omega`` at ``t``."""
+    def shape_eval(self, t: float, rots: NDArray, y: NDArray) -> tuple[list, list, NDArray, NDArray]:
+        """Body acceleration and actuator torques (components), and the prescribed ``Q``, ``Omega`` at ``t``."""
         Q, Om, dOm = self.kinematics(t)
-        st = State._unchecked(R, x, Q, v, om, Om) if self._needs_state() else None
+        st = None
+        if self._needs_state():
+            Qb = np.broadcast_to(Q, self.batch + (2, 3, 3))
+            Omb = np.broadcast_to(Om, self.batch + (2, 3))
+            st = State._unchecked(np.moveaxis(rots[0], 0, -1).reshape(self.batch + (3, 3)),
+                                  np.moveaxis(y[0:3], 0, -1), Qb, np.moveaxis(y[3:6], 0, -1),
+                                  np.moveaxis(y[6:9], 0, -1), Omb) if self.batch else \
+                State._unchecked(rots[0].reshape(3, 3), y[0:3], Qb, y[3:6], y[6:9], Omb)
         f0, fw = self._external(t, st)
-        B = dyn.bias(self.vehicle, self.inertia, Q, v, om, Om, R[..., 2, :], self.g)
-        a0, tau = dyn.solve_shape_driven(self.vehicle, self.inertia, Q, B, dOm, f0, fw)
-        return a0, tau, Q, Om
+        R, yl = _split(rots[0]), _split(y)
+        Q2 = tuple(dyn._rows(Q[..., i, :, :], 2) for i in range(2))
+        Om2 = tuple(dyn._rows(Om[..., i, :], 1) for i in range(2))
+        dOm2 = tuple(dyn._rows(dOm[..., i, :], 1) for i in range(2))
+        a0, tau = dyn.shape_driven(self.consts, Q2, tuple(yl[3:6]), tuple(yl[6:9]), Om2, dOm2, tuple(R[6:9]),
+                                   self.g, f0, fw)
+        return list(R_.mv(R, yl[3:6])) + a0, tau, Q, Om
 
     def __call__(self, t: float, rots: NDArray, y: NDArray) -> tuple[NDArray, NDArray]:
-        R = rots[..., 0, :, :]
-        x, v, om = y[..., 0:3], y[..., 3:6], y[..., 6:9]
         if self.shape_mode:
-            a0 = self.shape_eval(t, R, x, v, om)[0]
-            return om[..., None, :], np.concatenate([dyn._mv(R, v), a0], axis=-1)
-        Q = rots[..., 1:, :, :]
-        Om = y[..., 9:15].reshape(y.shape[:-1] + (2, 3))
-        st = State._unchecked(R, x, Q, v, om, Om) if self._needs_state() else None
+            ydot = self.shape_eval(t, rots, y)[0]
+            return y[None, 6:9], _join(ydot)
+        st = None
+        if self._needs_state():
+            st = self.state(rots[0], y[0:3], rots[1:], y[3:6], y[6:9], y[9:15].reshape((2, 3) + y.shape[1:]))
         f0, fw = self._external(t, st)
-        B = dyn.bias(self.vehicle, self.inertia, Q, v, om, Om, R[..., 2, :], self.g)
-        a = dyn.solve_torque_driven(self.vehicle, self.inertia, Q, B, f0, fw)
-        rates = np.concatenate([om[..., None, :], Om], axis=-2)
-        return rates, np.concatenate([dyn._mv(R, v), a], axis=-1)
+        rl, yl = [_split(r) for r in rots], _split(y)
+        R = rl[0]
+        acc = dyn.torque_driven(self.consts, (rl[1], rl[2]), tuple(yl[3:6]), tuple(yl[6:9]),
+                                (tuple(yl[9:12]), tuple(yl[12:15])), tuple(R[6:9]), self.g, f0, fw)
+        return y[6:15].reshape((3, 3) + y.shape[1:]), _join(list(R_.mv(R, yl[3:6])) + acc)
 
     # -- packing ------------------------------------------------------------
     def pack(self, s: State) -> tuple[NDArray, NDArray]:
@@ -190,30 +222,74 @@ class _Problem:
         R = full(s.R, (3, 3))
         x, v, om = full(s.x, (3,)), full(s.v, (3,)), full(s.omega, (3,))
         if self.shape_mode:
-            return R[..., None, :, :], np.concatenate([x, v, om], axis=-1)
+            return to_solver_layout(R[..., None, :, :], np.concatenate([x, v, om], axis=-1))
         Q, Om = full(s.Q, (2, 3, 3)), full(s.Omega, (2, 3))
         rots = np.concatenate([R[..., None, :, :], Q], axis=-3)
         y = np.concatenate([x, v, om, Om.reshape(self.batch + (6,))], axis=-1)
-        return rots, y
+        return to_solver_layout(rots, y)
 
     def unpack(self, t: float, rots: NDArray, y: NDArray) -> tuple[State, NDArray]:
-        """State and joint torques at one time."""
-        R = rots[..., 0, :, :]
-        x, v, om = y[..., 0:3], y[..., 3:6], y[..., 6:9]
+        """State and joint torques at one time (natural layout, copies)."""
+        return self.unpack_many(np.array([t]), rots[None], y[None], None)
+
+    def record(self, t: float, rots: NDArray, y: NDArray) -> tuple[NDArray, NDArray, Any]:
+        """What :meth:`unpack_many` needs of one saved time (copies of the state, and torques if computed)."""
         if self.shape_mode:
-            _, tau, Q, Om = self.shape_eval(t, R, x, v, om)
-            Q = np.broadcast_to(Q, self.batch + (2, 3, 3))
-            Om = np.broadcast_to(Om, self.batch + (2, 3))
-            return State._unchecked(R, x, Q, v, om, Om), np.broadcast_to(tau, self.batch + (2, 3))
-        Q = rots[..., 1:, :, :]
-        Om = y[..., 9:15].reshape(y.shape[:-1] + (2, 3))
-        st = State._unchecked(R, x, Q, v, om, Om)
-        return st, np.broadcast_to(self.torque_at(t, st), self.batch + (2, 3))
+            _, tau, Q, Om = self.shape_eval(t, rots, y)
+            return rots.copy(), y.copy(), (_join(tau), Q, Om)
+        if callable(self.torques):
+            st = self.state(rots[0], y[0:3], rots[1:], y[3:6], y[6:9], y[9:15].reshape((2, 3) + y.shape[1:]))
+            return rots.copy(), y.copy(), np.array(np.broadcast_to(self.torque_at(t, st), self.batch + (2, 3)))
+        return rots.copy(), y.copy(), None
+
+    def unpack_many(self, times: NDArray, rots: NDArray, y: NDArray, extra: list | None) -> tuple[State, NDArray]:
+        """States ``(n, *batch)`` and torques from stacked solver-layout records ``(n, k, 9, ...)``, ``(n, m, ...)``."""
+        n, b = rots.shape[0], self.batch
+        if extra is None:
+            extra = [self.record(float(t), r, yy)[2] for t, r, yy in zip(times, rots, y, strict=True)]
+        r = np.moveaxis(rots, (1, 2), (-2, -1)).reshape((n,) + b + (rots.shape[1], 3, 3))
+        vec = np.moveaxis(y, 1, -1)
+        R, x, v, om = r[..., 0, :, :], vec[..., 0:3], vec[..., 3:6], vec[..., 6:9]
+        if self.shape_mode:
+            tau = np.stack([np.moveaxis(e[0].reshape((2, 3) + b), (0, 1), (-2, -1)) for e in extra])
+            Q = np.stack([np.broadcast_to(e[1], b + (2, 3, 3)) for e in extra])
+            Om = np.stack([np.broadcast_to(e[2], b + (2, 3)) for e in extra])
+        else:
+            Q, Om = r[..., 1:, :, :], vec[..., 9:15].reshape((n,) + b + (2, 3))
+            tau = np.stack(extra) if callable(self.torques) else np.broadcast_to(
+                self.torque_at(0.0, None), (n,) + b + (2, 3)).copy()
+        return State._unchecked(*(np.ascontiguousarray(a) for a in (R, x, Q, v, om, Om))), tau
 
 
-def _stack_states(states: list[State]) -> State:
-    return State._unchecked(*(np.stack([np.asarray(getattr(s, k)) for s in states])
-                              for k in ("R", "x", "Q", "v", "omega", "Omega")))
+def _join(comps: list) -> NDArray:
+    """Stack components into a solver-layout array (floats -> ``(n,)``; arrays -> ``(n, ...)``)."""
+    try:
+        return np.array(comps) if isinstance(comps[0], float) else np.stack(comps)
+    except ValueError:
+        return np.stack(np.broadcast_arrays(*comps))
+
+
+class _Saved:
+    """The saved part of a run: times and solver-layout copies, converted to a State once at the end."""
+
+    def __init__(self, prob: _Problem) -> None:
+        self.prob = prob
+        self.t: list[float] = []
+        self.rots: list[NDArray] = []
+        self.y: list[NDArray] = []
+        self.extra: list[Any] = []
+
+    def keep(self, t: float, rots: NDArray, y: NDArray) -> None:
+        r, yy, e = self.prob.record(t, rots, y)
+        self.t.append(float(t))
+        self.rots.append(r)
+        self.y.append(yy)
+        self.extra.append(e)
+
+    def result(self) -> tuple[NDArray, State, NDArray]:
+        t = np.asarray(self.t)
+        states, tau = self.prob.unpack_many(t, np.stack(self.rots), np.stack(self.y), self.extra)
+        return t, states, tau
 
 
 def _check_torques(wing_torques: object) -> NDArray | _TorqueFn | None:
@@ -223,7 +299,7 @@ def _check_torques(wing_torques: object) -> NDArray | _TorqueFn | None:
 
 
 def _describe_failure(rots: NDArray, y: NDArray, batch: tuple[int, ...]) -> str:
-    bad = ~(np.all(np.isfinite(y), axis=-1) & np.all(np.isfinite(rots), axis=(-3, -2, -1)))
+    bad = ~(np.all(np.isfinite(y), axis=0) & np.all(np.isfinite(rots), axis=(0, 1)))  # solver layout
     n_bad = int(np.sum(bad)) if batch else 1
     where = f" in {n_bad} of {math.prod(batch)} vehicles" if batch else ""
     return f"the state became non-finite{where} (velocities or rotations overflowed to inf/NaN)"
@@ -334,46 +410,40 @@ def simulate(vehicle: Vehicle, state0: State, duration: float, dt: float, *,
     times = np.minimum(np.arange(n_steps + 1) * dt, duration)
     rots, y = prob.pack(state0)
 
-    saved_t: list[float] = []
-    saved: list[tuple[State, NDArray]] = []
-
-    def record(k: int, r: NDArray, yy: NDArray) -> None:
-        st, tau = prob.unpack(times[k], r, yy)
-        saved_t.append(float(times[k]))
-        saved.append((State._unchecked(*(np.array(getattr(st, f)) for f in
-                                         ("R", "x", "Q", "v", "omega", "Omega"))), np.array(tau)))
+    saved = _Saved(prob)
 
     def build() -> Trajectory:
+        t, states, tau = saved.result()
         return Trajectory(
-            t=np.asarray(saved_t), states=_stack_states([s for s, _ in saved]),
-            wing_torques=np.stack([tq for _, tq in saved]), vehicle=vehicle, gravity=g,
+            t=t, states=states, wing_torques=tau, vehicle=vehicle, gravity=g,
             aero=aero, mode="shape" if kinematics is not None else "torque", method=tab.name,
-            nfev=tab.stages * n_done[0], n_steps=n_done[0],
+            nfev=tab.stages * n_done, n_steps=n_done,
         )
 
-    n_done = [0]
-    record(0, rots, y)
+    n_done = 0
+    saved.keep(0.0, rots, y)
     with np.errstate(all="ignore"):
         for k in range(n_steps):
-            h = float(times[k + 1] - times[k])
+            t_k = float(times[k])
+            h = float(times[k + 1]) - t_k
             failure = None
             try:
-                new_rots, new_y = step(prob, float(times[k]), rots, y, h, tab)
-                if not (np.all(np.isfinite(new_y)) and np.all(np.isfinite(new_rots))):
+                new_rots, new_y = solver_step(prob, t_k, rots, y, h, tab)
+                if not (np.isfinite(new_y).all() and np.isfinite(new_rots).all()):
                     failure = _describe_failure(new_rots, new_y, batch)
-            except np.linalg.LinAlgError as exc:
-                failure = f"the mass matrix became singular ({exc})"
+            except (np.linalg.LinAlgError, ZeroDivisionError, OverflowError) as exc:
+                failure = f"the mass matrix became singular or the state overflowed ({exc})"
             if failure is not None:
-                if saved_t[-1] != times[k]:
-                    record(k, rots, y)
+                if saved.t[-1] != t_k:
+                    saved.keep(t_k, rots, y)
                 raise SimulationError(
-                    f"simulation failed in step {k + 1} of {n_steps} (t = {times[k]:.6g} s -> "
-                    f"{times[k + 1]:.6g} s): {failure}; the trajectory up to t = {times[k]:.6g} s "
+                    f"simulation failed in step {k + 1} of {n_steps} (t = {t_k:.6g} s -> "
+                    f"{times[k + 1]:.6g} s): {failure}; the trajectory up to t = {t_k:.6g} s "
                     f"is kept in .trajectory", build())
             rots, y = new_rots, new_y
-            n_done[0] = k + 1
-            if (k + 1) % save_every == 0 or k + 1 == n_steps:
-                record(k + 1, rots, y)
+            n_done = k + 1
+            if n_done % save_every == 0 or n_done == n_steps:
+                saved.keep(float(times[n_done]), rots, y)
     return build()
 
 
@@ -409,14 +479,8 @@ def _simulate_adaptive(prob: _Problem, state0: State, duration: float, max_step:
             raise ValueError("t_eval must be increasing times within [0, duration]")
     evs = _event_list(events)
     rots, y = prob.pack(state0)
-    times: list[float] = []
-    saved: list[tuple[State, NDArray]] = []
-
-    def keep(t: float, r: NDArray, yy: NDArray) -> None:
-        st, tau = prob.unpack(t, r, yy)
-        times.append(float(t))
-        saved.append((State._unchecked(*(np.array(getattr(st, f)) for f in
-                                         ("R", "x", "Q", "v", "omega", "Omega"))), np.array(tau)))
+    saved = _Saved(prob)
+    keep = saved.keep
 
     def state_of(t: float, r: NDArray, yy: NDArray) -> State:
         return prob.unpack(t, r, yy)[0]
@@ -428,9 +492,9 @@ def _simulate_adaptive(prob: _Problem, state0: State, duration: float, max_step:
     solver = AdaptiveLieSolver(prob, 0.0, rots, y, duration, tab, rtol, atol, max_step, first_step)
 
     def build() -> Trajectory:
+        t, states, tau = saved.result()
         return Trajectory(
-            t=np.asarray(times), states=_stack_states([s_ for s_, _ in saved]),
-            wing_torques=np.stack([tq for _, tq in saved]), vehicle=prob.vehicle, gravity=prob.g,
+            t=t, states=states, wing_torques=tau, vehicle=prob.vehicle, gravity=prob.g,
             aero=prob.aero, mode="shape" if prob.shape_mode else "torque", method=tab.name, status=status,
             message=message, nfev=solver.nfev, t_events=[np.asarray(v) for v in t_events] if evs else None,
             i_events=[np.asarray(v, dtype=int) for v in i_events] if evs else None,
@@ -447,10 +511,10 @@ def _simulate_adaptive(prob: _Problem, state0: State, duration: float, max_step:
                 solver.step()
                 ok = np.all(np.isfinite(solver.vectors)) and np.all(np.isfinite(solver.rotations))
                 why = "the state became non-finite"
-            except (FloatingPointError, np.linalg.LinAlgError) as exc:
+            except (FloatingPointError, np.linalg.LinAlgError, ZeroDivisionError, OverflowError) as exc:
                 ok, why = False, str(exc)
             if not ok:
-                if te is None and (not times or times[-1] != t_prev):
+                if te is None and (not saved.t or saved.t[-1] != t_prev):
                     keep(t_prev, r_prev, y_prev)
                 raise SimulationError(
                     f"adaptive simulation failed after t = {t_prev:.6g} s ({solver.n_accepted} steps): {why}; "

@@ -94,6 +94,14 @@ class SinusoidalCoefficients:
     def drag(self, alpha: NDArray) -> NDArray:
         return self.drag_mean - self.drag_amplitude * np.cos(2.0 * np.asarray(alpha))
 
+    def from_sin_cos(self, sin_alpha: NDArray, cos_alpha: NDArray) -> tuple[NDArray, NDArray]:
+        """``(C_L, C_D)`` from ``sin(alpha)``, ``cos(alpha)``: ``sin 2a = 2 s c``, ``cos 2a = c^2 - s^2``.
+
+        Optional fast path of the coefficient-set protocol (no trigonometric functions).
+        """
+        return (self.lift_amplitude * 2.0) * sin_alpha * cos_alpha, \
+            self.drag_mean - self.drag_amplitude * (cos_alpha * cos_alpha - sin_alpha * sin_alpha)
+
 
 COEFFICIENT_SETS: dict[str, CoefficientSet] = {
     "dickinson1999": Dickinson1999(),

@@ -71,15 +71,12 @@ from .coefficients import CoefficientSet, get_coefficients
 __all__ = ["QuasiSteady", "AeroLoads", "TermLoads", "whitney_wood_cop"]
 
 _SIDE = np.array([1.0, -1.0])  # span axis along +y (left) / -y (right), wing frames
+_TINY = np.finfo(float).tiny
 
 
 def whitney_wood_cop(alpha: NDArray) -> NDArray:
     """Chordwise centre of pressure, fraction of chord behind the leading edge (Whitney & Wood 2010)."""
     return 0.82 * np.abs(alpha) / np.pi + 0.05
-
-
-def _sign(x: NDArray) -> NDArray:
-    return np.where(x >= 0, 1.0, -1.0)
 
 
 @dataclass(frozen=True)
@@ -178,6 +175,15 @@ def _geometry(left: Planform, right: Planform, n: int) -> dict[str, Any]:
 
 
 WindField = Callable[[float, NDArray], ArrayLike]
+
+
+def _batch_last(a: NDArray, elements: bool = False) -> NDArray:
+    """Wing quantities ``(..., 2, 3)`` (or ``(..., 2, n, 3)`` with ``elements``) to ``(3, 2, 1 or n, ...)``:
+    components, wing, element, batch."""
+    a = np.asarray(a)
+    if elements:
+        return np.moveaxis(a, (-1, -3, -2), (0, 1, 2))
+    return np.moveaxis(a, (-1, -2), (0, 1))[:, :, None]
 
 
 @dataclass(frozen=True, eq=False)
@@ -291,78 +297,113 @@ class QuasiSteady:
         return _mtv(Q, Wb[..., None, :])[..., :, None, :]
 
     def _strips(self, vehicle: Vehicle, state: State, t: float) -> dict[str, Any]:
-        """Per-element relative velocity in the chord plane (x, z of the wing frame), ``(..., 2, n)``.
+        """Per-element relative velocity in the chord plane (x, z of the wing frame), ``(2, n, ...)``.
 
         The span-axis point of an element is ``(0, s r, 0)``; its velocity is
         ``u + w x (0, s r, 0)``, whose x and z components are ``u_x - s r w_z`` and
-        ``u_z + s r w_x`` (the spanwise y component is discarded).
+        ``u_z + s r w_x`` (the spanwise y component is discarded). The element fields are laid
+        out wing, element, then batch ("batch last"): every operation then runs over contiguous
+        batch rows with one constant per row.
         """
         g = self._geometry(vehicle)
         V = _wing_twists(vehicle, state)
-        u, w = V[..., :3], V[..., 3:]
-        sr = g["p"][..., 1]  # (2, n)
-        Ux = u[..., 0, None] - sr * w[..., 2, None]
-        Uz = u[..., 2, None] + sr * w[..., 0, None]
-        wind = 0.0
+        nb = V.ndim - 2
+        tail = (1,) * nb
+        u = np.ascontiguousarray(_batch_last(V[..., :3]))  # (3, 2, 1, ...)
+        w = np.ascontiguousarray(_batch_last(V[..., 3:]))
+        sr = g["p"][..., 1].reshape(g["p"].shape[:2] + tail)  # (2, n, 1...)
+        Ux = u[0] - sr * w[2]
+        Uz = u[2] + sr * w[0]
         if self.wind is not None:
             points_body = vehicle.arrays.hinge[..., None, :] + _mv(np.asarray(state.Q)[..., None, :, :], g["p"]) \
                 if callable(self.wind) else None
-            wind = self._wind_wing_frame(state, t, points_body)
-            Ux = Ux - wind[..., 0]
-            Uz = Uz - wind[..., 2]
-        return {"g": g, "w": w, "Ux": Ux, "Uz": Uz, "Umag": np.hypot(Ux, Uz),
-                "alpha": np.arctan2(np.abs(Uz), np.abs(Ux))}
+            wind = _batch_last(self._wind_wing_frame(state, t, points_body), elements=True)
+            Ux = Ux - wind[0]
+            Uz = Uz - wind[2]
+        ax, az = np.abs(Ux), np.abs(Uz)
+        U2 = Ux * Ux + Uz * Uz
+        with np.errstate(over="ignore"):  # |Ux| = 0: the ratio is huge or inf and arctan gives pi/2
+            alpha = np.arctan(az / np.maximum(ax, _TINY))  # = arctan2(|Uz|, |Ux|), at half its cost
+        geo = {k: g[k].reshape(g[k].shape[:2] + tail) for k in ("c", "dr", "x0")}
+        return {"geo": geo, "sr": sr, "w": w, "Ux": Ux, "Uz": Uz, "ax": ax, "az": az, "U2": U2,
+                "Umag": np.sqrt(U2), "alpha": alpha}
 
-    def _term_loads(self, vehicle: Vehicle, state: State, t: float) -> dict[str, TermLoads]:
-        """Loads of each term from scalar fields in the chord plane (forces have no span component).
+    def _coefficient_fields(self, st: dict[str, Any]) -> tuple[NDArray, NDArray]:
+        """``C_L``, ``C_D`` per element; sets with ``from_sin_cos`` skip the trigonometric functions."""
+        fast = getattr(self._coef, "from_sin_cos", None)
+        if fast is None:
+            return self._coef.lift(st["alpha"]), self._coef.drag(st["alpha"])
+        inv = 1.0 / np.maximum(st["Umag"], _TINY)
+        return fast(st["az"] * inv, st["ax"] * inv)
 
-        A force ``(F_x, 0, F_z)`` at ``(x_p, s r, 0)`` has the hinge moment
-        ``(s r F_z, -x_p F_z, -s r F_x)`` and the power ``-(F_x U_x + F_z (U_z - w_y x_p))``.
+    def _fields(self, vehicle: Vehicle, state: State, t: float) -> tuple[dict[str, Any], dict[str, tuple]]:
+        """Per-element chord-plane forces of each term: name -> ``(F_x, F_z, x_p, couple about y)``.
+
+        Lift is ``q C_L sign(U_x U_z) (U_z, -U_x)`` (perpendicular to the relative velocity),
+        drag ``-q C_D (U_x, U_z)``, with ``q = rho |U| c dr / 2``; all act at the centre of pressure
+        ``x_p``, ``x0 - cop`` chords behind the pitch axis when moving leading edge first.
         """
         st = self._strips(vehicle, state, t)
-        g = st["g"]
+        g = st["geo"]
         rho = self.air_density
-        c, dr, x0, sr = g["c"], g["dr"], g["x0"], g["p"][..., 1]
+        c, dr, x0 = g["c"], g["dr"], g["x0"]
         Ux, Uz, Umag, alpha, w = st["Ux"], st["Uz"], st["Umag"], st["alpha"], st["w"]
-        sx = _sign(Ux)
-        q = 0.5 * rho * Umag * c * dr  # (..., 2, n)
-        qL = q * self._coef.lift(alpha)
-        qD = q * self._coef.drag(alpha)
-        cop = self._cop(alpha)
-        x_cp = np.where(Ux >= 0, x0 - cop, (x0 - 1.0) + cop) * c
-        # name -> (F_x, F_z, x_p, couple about y)
-        fields: dict[str, tuple[Any, NDArray, Any, Any]] = {
-            "lift": (qL * np.abs(Uz) * sx, -qL * np.abs(Ux) * _sign(Uz), x_cp, None),
+        sx = np.copysign(1.0, Ux + 0.0)  # sign with sign(0) = sign(-0) = +1 (-0 + 0 = +0)
+        q = (0.5 * rho) * (c * dr) * Umag  # (..., 2, n)
+        CL, CD = self._coefficient_fields(st)
+        qL = q * CL * (sx * np.copysign(1.0, Uz + 0.0))
+        qD = q * CD
+        x_cp = (x0 - 0.5 + sx * (0.5 - self._cop(alpha))) * c
+        fields: dict[str, tuple[Any, Any, Any, Any]] = {
+            "lift": (qL * Uz, -qL * Ux, x_cp, None),
             "drag": (-qD * Ux, -qD * Uz, x_cp, None),
         }
-        psi_dot = -w[..., 1, None]  # nose-up pitch rate (..., 2, 1)
+        psi_dot = -w[1]  # nose-up pitch rate (2, 1, ...)
         if self.rotational:
-            C_rot = (np.pi * (0.75 - x0[..., 0]))[:, None] if self.rotational_coefficient is None \
-                else self.rotational_coefficient
-            fields["rotational"] = (None, rho * C_rot * Umag * psi_dot * c * c * dr * sx, x_cp, None)
+            C_rot = np.pi * (0.75 - x0) if self.rotational_coefficient is None else self.rotational_coefficient
+            fields["rotational"] = (None, (rho * C_rot * c * c * dr) * Umag * psi_dot * sx, x_cp, None)
         if self.rotational_damping is not None:
             k = -0.5 * rho * self.rotational_damping * psi_dot * np.abs(psi_dot)
             fn = k * c**3 * (x0**3 - (1 - x0) ** 3) / 3.0 * dr
             couple = k * c**4 * (x0**4 + (1 - x0) ** 4) / 4.0 * dr  # nose-up, i.e. about -y
             fields["damping"] = (None, fn, None, -couple)
+        return st, fields
+
+    @staticmethod
+    def _reduce(sr: NDArray, Fx: Any, Fz: NDArray, xp: Any, Cy: Any) -> tuple[NDArray, NDArray]:
+        """Element forces ``(F_x, 0, F_z)`` at ``(x_p, s r, 0)`` (plus a couple about y), ``(2, n, ...)``,
+        summed over the span: wing-frame force and hinge moment ``(s r F_z, -x_p F_z + C_y, -s r F_x)``,
+        each ``(..., 2, 3)``."""
+        Fz_sum = Fz.sum(axis=1)
+        zeros = np.zeros_like(Fz_sum)
+        my = zeros if xp is None else -(xp * Fz).sum(axis=1)
+        if Cy is not None:
+            my = my + np.broadcast_to(Cy, Fz.shape).sum(axis=1)
+        Fx_sum = zeros if Fx is None else Fx.sum(axis=1)
+        mz = zeros if Fx is None else -(sr * Fx).sum(axis=1)
+        f_w = np.stack(np.broadcast_arrays(Fx_sum, zeros, Fz_sum), axis=-1)  # (2, ..., 3)
+        m_w = np.stack(np.broadcast_arrays((sr * Fz).sum(axis=1), my, mz), axis=-1)
+        return np.moveaxis(f_w, 0, -2), np.moveaxis(m_w, 0, -2)
+
+    def _term_loads(self, vehicle: Vehicle, state: State, t: float) -> dict[str, TermLoads]:
+        """Loads and power of each term.
+
+        The power of an element force is ``-(F_x U_x + F_z (U_z - w_y x_p))``, and ``-C_y w_y`` for a
+        couple about y.
+        """
+        st, fields = self._fields(vehicle, state, t)
+        sr, Ux, Uz, wy = st["sr"], st["Ux"], st["Uz"], st["w"][1]
         out = {}
         for name, (Fx, Fz, xp, Cy) in fields.items():
-            Fz_sum = Fz.sum(axis=-1)
-            Fx_sum = 0.0 if Fx is None else Fx.sum(axis=-1)
-            zeros = np.zeros_like(Fz_sum)
-            my = zeros if xp is None else -(xp * Fz).sum(axis=-1)
-            mz = zeros if Fx is None else -(sr * Fx).sum(axis=-1)
-            power = -(Fz * Uz).sum(axis=-1)
+            f_w, m_w = self._reduce(sr, Fx, Fz, xp, Cy)
+            power = -(Fz * Uz)
             if xp is not None:
-                power = power + (Fz * xp).sum(axis=-1) * w[..., 1]
+                power = power + Fz * xp * wy
             if Fx is not None:
-                power = power - (Fx * Ux).sum(axis=-1)
+                power = power - Fx * Ux
             if Cy is not None:
-                Cy_sum = np.broadcast_to(Cy, Fz.shape).sum(axis=-1)
-                my = my + Cy_sum
-                power = power - Cy_sum * w[..., 1]
-            f_w = np.stack(np.broadcast_arrays(Fx_sum + zeros, zeros, Fz_sum), axis=-1)
-            m_w = np.stack(np.broadcast_arrays((sr * Fz).sum(axis=-1), my, mz), axis=-1)
+                power = power - Cy * wy
+            power = np.moveaxis(np.broadcast_to(power, Fz.shape).sum(axis=1), 0, -1)
             out[name] = self._assemble(vehicle, state, f_w, m_w, power)
         return out
 
@@ -411,6 +452,23 @@ class QuasiSteady:
 
     def generalized_force(self, vehicle: Vehicle, state: State, t: float) -> NDArray:
         """Aerodynamic generalized force ``(..., 12)`` in the dual of ``xi`` (added mass excluded:
-        it enters through :meth:`added_inertia`)."""
-        return AeroLoads(self._term_loads(vehicle, state, t), np.asarray(state.R)).generalized_force()
+        it enters through :meth:`added_inertia`).
+
+        The hot path: the terms that act at the centre of pressure are added per element first, so
+        the span is reduced once for them (the per-term breakdown is :meth:`loads`).
+        """
+        st, fields = self._fields(vehicle, state, t)
+        sr = st["sr"]
+        at_cp = [fields[k] for k in ("lift", "drag", "rotational") if k in fields]
+        Fx = at_cp[0][0] + at_cp[1][0]
+        Fz = sum(f[1] for f in at_cp)
+        f_w, m_w = self._reduce(sr, Fx, Fz, at_cp[0][2], None)
+        if "damping" in fields:
+            fd, md = self._reduce(sr, *fields["damping"])
+            f_w, m_w = f_w + fd, m_w + md
+        Q = np.asarray(state.Q)
+        f_body = _mv(Q, f_w)
+        moment = cross(vehicle.arrays.hinge, f_body) + _mv(Q, m_w)
+        return np.concatenate([f_body.sum(axis=-2), moment.sum(axis=-2), m_w.reshape(m_w.shape[:-2] + (6,))],
+                              axis=-1)
 

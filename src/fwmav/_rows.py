@@ -1,0 +1,161 @@
+"""Component-wise ("structure of arrays") linear algebra for the hot path.
+
+A 3-vector is a tuple of its 3 components and a 3x3 matrix a tuple of its 9
+entries, row-major. Each component is either a Python float (one vehicle: no
+NumPy call at all, so no per-call overhead) or an ndarray of the batch shape (a
+batch: every operation is one contiguous elementwise NumPy call over all
+vehicles). The same code serves both; nothing here validates its input.
+
+Why: on stacks of 3x3 matrices ``numpy.matmul`` costs ~140 ns per product on
+the project machine, while the 45 elementwise operations of the same product on
+contiguous component arrays cost ~30 ns per vehicle (``docs/performance.md``).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+Vec = tuple[Any, Any, Any]
+Mat = tuple[Any, Any, Any, Any, Any, Any, Any, Any, Any]
+
+
+def add(a: Vec, b: Vec) -> Vec:
+    return (a[0] + b[0], a[1] + b[1], a[2] + b[2])
+
+
+def sub(a: Vec, b: Vec) -> Vec:
+    return (a[0] - b[0], a[1] - b[1], a[2] - b[2])
+
+
+def scale(s: Any, a: Vec) -> Vec:
+    return (s * a[0], s * a[1], s * a[2])
+
+
+def cross(a: Vec, b: Vec) -> Vec:
+    a0, a1, a2 = a
+    b0, b1, b2 = b
+    return (a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0)
+
+
+def mv(M: Mat, x: Vec) -> Vec:
+    """``M x``."""
+    x0, x1, x2 = x
+    return (M[0] * x0 + M[1] * x1 + M[2] * x2,
+            M[3] * x0 + M[4] * x1 + M[5] * x2,
+            M[6] * x0 + M[7] * x1 + M[8] * x2)
+
+
+def mtv(M: Mat, x: Vec) -> Vec:
+    """``M^T x``."""
+    x0, x1, x2 = x
+    return (M[0] * x0 + M[3] * x1 + M[6] * x2,
+            M[1] * x0 + M[4] * x1 + M[7] * x2,
+            M[2] * x0 + M[5] * x1 + M[8] * x2)
+
+
+def add9(A: Mat, B: Mat) -> Mat:
+    """``A + B`` for 3x3 matrices."""
+    return (A[0] + B[0], A[1] + B[1], A[2] + B[2], A[3] + B[3], A[4] + B[4], A[5] + B[5],
+            A[6] + B[6], A[7] + B[7], A[8] + B[8])
+
+
+def sub9(A: Mat, B: Mat) -> Mat:
+    """``A - B`` for 3x3 matrices."""
+    return (A[0] - B[0], A[1] - B[1], A[2] - B[2], A[3] - B[3], A[4] - B[4], A[5] - B[5],
+            A[6] - B[6], A[7] - B[7], A[8] - B[8])
+
+
+def sparse_rows(M: tuple, n: int) -> tuple:
+    """A constant ``n x n`` matrix (``n*n`` entries, row-major) as rows of its ``(column, entry)`` pairs,
+    exact float zeros left out (array entries, e.g. batched parameters, are always kept)."""
+    return tuple(tuple((j, M[n * i + j]) for j in range(n)
+                       if not (isinstance(M[n * i + j], float) and M[n * i + j] == 0.0)) for i in range(n))
+
+
+def mv_sparse(rows: tuple, x: tuple) -> tuple:
+    """``M x`` with ``M`` from :func:`sparse_rows` (structural zeros cost nothing)."""
+    out = []
+    for row in rows:
+        acc: Any = 0.0
+        for j, m in row:
+            acc = acc + m * x[j]
+        out.append(acc)
+    return tuple(out)
+
+
+def mm(A: Mat, B: Mat) -> Mat:
+    """``A B``."""
+    a0, a1, a2, a3, a4, a5, a6, a7, a8 = A
+    b0, b1, b2, b3, b4, b5, b6, b7, b8 = B
+    return (a0 * b0 + a1 * b3 + a2 * b6, a0 * b1 + a1 * b4 + a2 * b7, a0 * b2 + a1 * b5 + a2 * b8,
+            a3 * b0 + a4 * b3 + a5 * b6, a3 * b1 + a4 * b4 + a5 * b7, a3 * b2 + a4 * b5 + a5 * b8,
+            a6 * b0 + a7 * b3 + a8 * b6, a6 * b1 + a7 * b4 + a8 * b7, a6 * b2 + a7 * b5 + a8 * b8)
+
+
+def transpose(A: Mat) -> Mat:
+    return (A[0], A[3], A[6], A[1], A[4], A[7], A[2], A[5], A[8])
+
+
+def conjugate(Q: Mat, S: Mat, symmetric: bool = False) -> Mat:
+    """``Q S Q^T``; with ``symmetric`` (``S = S^T``) only the upper triangle is computed and mirrored."""
+    t0, t1, t2, t3, t4, t5, t6, t7, t8 = mm(Q, S)
+    q0, q1, q2, q3, q4, q5, q6, q7, q8 = Q
+    c00 = t0 * q0 + t1 * q1 + t2 * q2
+    c01 = t0 * q3 + t1 * q4 + t2 * q5
+    c02 = t0 * q6 + t1 * q7 + t2 * q8
+    c11 = t3 * q3 + t4 * q4 + t5 * q5
+    c12 = t3 * q6 + t4 * q7 + t5 * q8
+    c22 = t6 * q6 + t7 * q7 + t8 * q8
+    if symmetric:
+        return (c00, c01, c02, c01, c11, c12, c02, c12, c22)
+    return (c00, c01, c02, t3 * q0 + t4 * q1 + t5 * q2, c11, c12,
+            t6 * q0 + t7 * q1 + t8 * q2, t6 * q3 + t7 * q4 + t8 * q5, c22)
+
+
+def times_hat(A: Mat, h: Vec) -> Mat:
+    """``A hat(h)``: row ``i`` is ``A[i, :] x h``."""
+    h0, h1, h2 = h
+    a0, a1, a2, a3, a4, a5, a6, a7, a8 = A
+    return (a1 * h2 - a2 * h1, a2 * h0 - a0 * h2, a0 * h1 - a1 * h0,
+            a4 * h2 - a5 * h1, a5 * h0 - a3 * h2, a3 * h1 - a4 * h0,
+            a7 * h2 - a8 * h1, a8 * h0 - a6 * h2, a6 * h1 - a7 * h0)
+
+
+def hat_times(h: Vec, A: Mat) -> Mat:
+    """``hat(h) A``: column ``j`` is ``h x A[:, j]``."""
+    h0, h1, h2 = h
+    a0, a1, a2, a3, a4, a5, a6, a7, a8 = A
+    return (h1 * a6 - h2 * a3, h1 * a7 - h2 * a4, h1 * a8 - h2 * a5,
+            h2 * a0 - h0 * a6, h2 * a1 - h0 * a7, h2 * a2 - h0 * a8,
+            h0 * a3 - h1 * a0, h0 * a4 - h1 * a1, h0 * a5 - h1 * a2)
+
+
+def sym_inv(A: Mat) -> Mat:
+    """Inverse of a symmetric 3x3 matrix by its adjugate (closed form)."""
+    a, b, c, _, d, e, _, _, f = A
+    i00, i01, i02 = d * f - e * e, c * e - b * f, b * e - c * d
+    i11, i12, i22 = a * f - c * c, b * c - a * e, a * d - b * b
+    r = 1.0 / (a * i00 + b * i01 + c * i02)
+    i00, i01, i02, i11, i12, i22 = r * i00, r * i01, r * i02, r * i11, r * i12, r * i22
+    return (i00, i01, i02, i01, i11, i12, i02, i12, i22)
+
+
+def solve_block(A: Mat, B: Mat, C: Mat, r1: Vec, r2: Vec) -> tuple[Vec, Vec]:
+    """Solve ``[[A, B], [B^T, C]] (a, b) = (r1, r2)`` (symmetric positive definite, 3x3 blocks).
+
+    Block elimination with closed-form 3x3 inverses: ``X = A^-1 B``, Schur complement
+    ``S = C - B^T X``, ``b = S^-1 (r2 - B^T A^-1 r1)``, ``a = A^-1 r1 - X b``.
+    """
+    Ai = sym_inv(A)
+    X = mm(Ai, B)
+    x0, x1, x2, x3, x4, x5, x6, x7, x8 = X
+    b0, b1, b2, b3, b4, b5, b6, b7, b8 = B
+    s00 = C[0] - (b0 * x0 + b3 * x3 + b6 * x6)
+    s01 = C[1] - (b0 * x1 + b3 * x4 + b6 * x7)
+    s02 = C[2] - (b0 * x2 + b3 * x5 + b6 * x8)
+    s11 = C[4] - (b1 * x1 + b4 * x4 + b7 * x7)
+    s12 = C[5] - (b1 * x2 + b4 * x5 + b7 * x8)
+    s22 = C[8] - (b2 * x2 + b5 * x5 + b8 * x8)
+    y1 = mv(Ai, r1)
+    b = mv(sym_inv((s00, s01, s02, s01, s11, s12, s02, s12, s22)), sub(r2, mtv(B, y1)))
+    return sub(y1, mv(X, b)), b
