@@ -261,6 +261,15 @@ def _external_rows(f0: Any, fw: Any) -> tuple[list, list]:
             [tuple(fw[3 * i:3 * i + 3]) if fw is not None else (0.0, 0.0, 0.0) for i in range(2)])
 
 
+def _biases(c: Constants, Q2: tuple, v: tuple, omega: tuple, Omega2: tuple, Gamma: tuple, g: float,
+            f0: Any, fw: Any) -> tuple[list, list, list]:
+    """Torso right-hand side (its own terms plus ``f0``), per-wing external torques and wrench terms."""
+    rhs, tau = _external_rows(f0, fw)
+    rhs = [a + b for a, b in zip(_torso_bias(c, v, omega, Gamma, g), rhs, strict=True)]
+    r = [_wing_bias(w, Q, v, omega, Om, Gamma, g) for w, Q, Om in zip(c.wings, Q2, Omega2, strict=True)]
+    return rhs, tau, r
+
+
 def torque_driven(c: Constants, Q2: tuple, v: tuple, omega: tuple, Omega2: tuple, Gamma: tuple, g: float,
                   f0: Any = None, fw: Any = None) -> list:
     """Torque-driven accelerations ``(v_dot, omega_dot, Omega_dot_L, Omega_dot_R)`` as 12 components.
@@ -269,12 +278,9 @@ def torque_driven(c: Constants, Q2: tuple, v: tuple, omega: tuple, Omega2: tuple
     ``fw`` (6: left then right) are extra generalized forces, ``None`` for none. The wing blocks are
     eliminated in closed form (a ball joint passes ``G_art`` and ``r_lin - K (r_ang + tau)``).
     """
-    rhs, tau = _external_rows(f0, fw)
-    b0 = _torso_bias(c, v, omega, Gamma, g)
-    rhs = [a + b for a, b in zip(b0, rhs, strict=True)]
+    rhs, tau, r = _biases(c, Q2, v, omega, Omega2, Gamma, g, f0, fw)
     bws, wrenches = [], []
-    for w, Q, Om, t in zip(c.wings, Q2, Omega2, tau, strict=True):
-        r_lin, r_ang = _wing_bias(w, Q, v, omega, Om, Gamma, g)
+    for w, (r_lin, r_ang), t in zip(c.wings, r, tau, strict=True):
         bw = R_.add(r_ang, t)
         bws.append(bw)
         wrenches.append((R_.sub(r_lin, R_.mv(w.K, bw)), R_.scale(-1.0, t)))
@@ -289,12 +295,9 @@ def torque_driven(c: Constants, Q2: tuple, v: tuple, omega: tuple, Omega2: tuple
 def shape_driven(c: Constants, Q2: tuple, v: tuple, omega: tuple, Omega2: tuple, Omega_dot2: tuple,
                  Gamma: tuple, g: float, f0: Any = None, fw: Any = None) -> tuple[list, list]:
     """Prescribed wing motion: body acceleration (6 components) and joint torques (2 x 3 components)."""
-    rhs, tau_ext = _external_rows(f0, fw)
-    b0 = _torso_bias(c, v, omega, Gamma, g)
-    rhs = [a + b for a, b in zip(b0, rhs, strict=True)]
+    rhs, tau_ext, r = _biases(c, Q2, v, omega, Omega2, Gamma, g, f0, fw)
     rs, wrenches = [], []
-    for w, Q, Om, dOm in zip(c.wings, Q2, Omega2, Omega_dot2, strict=True):
-        r_lin, r_ang = _wing_bias(w, Q, v, omega, Om, Gamma, g)
+    for w, (r_lin, r_ang), dOm in zip(c.wings, r, Omega_dot2, strict=True):
         rs.append(r_ang)
         cl, ca = R_.mv(w.G12, dOm), R_.mv(w.G22, dOm)
         wrenches.append((R_.sub(r_lin, cl), R_.sub(r_ang, ca)))
