@@ -245,14 +245,13 @@ def _transmit(w: WingRows, Q: tuple, f: tuple, m: tuple) -> tuple[tuple, tuple]:
     return fb, R_.add(R_.cross(w.hinge, fb), R_.mv(Q, m))
 
 
-def _solve_torso(c: Constants, Q2: tuple, rhs: list, wrenches: list, articulated: bool) -> list:
-    """Add the wings' hinge wrenches to ``rhs`` and solve the 6x6 torso system."""
+def _solve_torso(c: Constants, Q2: tuple, rhs: list, wrenches: list, articulated: bool) -> tuple[tuple, tuple]:
+    """Add the wings' hinge wrenches to ``rhs`` and solve the 6x6 torso system: ``(v_dot, omega_dot)``."""
     r1, r2 = tuple(rhs[:3]), tuple(rhs[3:])
     for w, Q, (f, m) in zip(c.wings, Q2, wrenches, strict=True):
         fb, mb = _transmit(w, Q, f, m)
         r1, r2 = R_.add(r1, fb), R_.add(r2, mb)
-    a, b = R_.solve_block(*_torso_matrix(c, Q2, articulated), r1, r2)
-    return list(a + b)
+    return R_.solve_block(*_torso_matrix(c, Q2, articulated), r1, r2)
 
 
 def _external_rows(f0: Any, fw: Any) -> tuple[list, list]:
@@ -284,10 +283,10 @@ def torque_driven(c: Constants, Q2: tuple, v: tuple, omega: tuple, Omega2: tuple
         bw = R_.add(r_ang, t)
         bws.append(bw)
         wrenches.append((R_.sub(r_lin, R_.mv(w.K, bw)), R_.scale(-1.0, t)))
-    a0 = _solve_torso(c, Q2, rhs, wrenches, articulated=True)
-    out = list(a0)
+    a_lin, a_ang = _solve_torso(c, Q2, rhs, wrenches, articulated=True)
+    out = list(a_lin + a_ang)
     for w, Q, bw in zip(c.wings, Q2, bws, strict=True):
-        al, aa = _wing_twist(w.hinge, Q, tuple(a0[:3]), tuple(a0[3:]))
+        al, aa = _wing_twist(w.hinge, Q, a_lin, a_ang)
         out += R_.sub(R_.mv(w.G22_inv, R_.sub(bw, R_.mv(w.G21, al))), aa)
     return out
 
@@ -301,13 +300,13 @@ def shape_driven(c: Constants, Q2: tuple, v: tuple, omega: tuple, Omega2: tuple,
         rs.append(r_ang)
         cl, ca = R_.mv(w.G12, dOm), R_.mv(w.G22, dOm)
         wrenches.append((R_.sub(r_lin, cl), R_.sub(r_ang, ca)))
-    a0 = _solve_torso(c, Q2, rhs, wrenches, articulated=False)
+    a_lin, a_ang = _solve_torso(c, Q2, rhs, wrenches, articulated=False)
     torques = []
     for w, Q, dOm, r_ang, t in zip(c.wings, Q2, Omega_dot2, rs, tau_ext, strict=True):
-        al, aa = _wing_twist(w.hinge, Q, tuple(a0[:3]), tuple(a0[3:]))
+        al, aa = _wing_twist(w.hinge, Q, a_lin, a_ang)
         need = R_.add(R_.mv(w.G21, al), R_.mv(w.G22, R_.add(aa, dOm)))
         torques += R_.sub(need, R_.add(r_ang, t))
-    return a0, torques
+    return list(a_lin + a_ang), torques
 
 
 # --------------------------------------------------------------------------- array front end
