@@ -4,7 +4,8 @@ A 3-vector is a tuple of its 3 components and a 3x3 matrix a tuple of its 9
 entries, row-major. Each component is either a Python float (one vehicle: no
 NumPy call at all, so no per-call overhead) or an ndarray of the batch shape (a
 batch: every operation is one contiguous elementwise NumPy call over all
-vehicles). The same code serves both; nothing here validates its input.
+vehicles). The same code serves both, and compiled by numba (``fwmav._jit``) a
+third: every function is marked ``@kernel``. Nothing here validates its input.
 
 Why: on stacks of 3x3 matrices ``numpy.matmul`` costs ~140 ns per product on
 the project machine, while the 45 elementwise operations of the same product on
@@ -15,28 +16,35 @@ from __future__ import annotations
 
 from typing import Any
 
+from ._jit import kernel
+
 Vec = tuple[Any, Any, Any]
 Mat = tuple[Any, Any, Any, Any, Any, Any, Any, Any, Any]
 
 
+@kernel
 def add(a: Vec, b: Vec) -> Vec:
     return (a[0] + b[0], a[1] + b[1], a[2] + b[2])
 
 
+@kernel
 def sub(a: Vec, b: Vec) -> Vec:
     return (a[0] - b[0], a[1] - b[1], a[2] - b[2])
 
 
+@kernel
 def scale(s: Any, a: Vec) -> Vec:
     return (s * a[0], s * a[1], s * a[2])
 
 
+@kernel
 def cross(a: Vec, b: Vec) -> Vec:
     a0, a1, a2 = a
     b0, b1, b2 = b
     return (a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0)
 
 
+@kernel
 def mv(M: Mat, x: Vec) -> Vec:
     """``M x``."""
     x0, x1, x2 = x
@@ -45,6 +53,7 @@ def mv(M: Mat, x: Vec) -> Vec:
             M[6] * x0 + M[7] * x1 + M[8] * x2)
 
 
+@kernel
 def mtv(M: Mat, x: Vec) -> Vec:
     """``M^T x``."""
     x0, x1, x2 = x
@@ -53,36 +62,27 @@ def mtv(M: Mat, x: Vec) -> Vec:
             M[2] * x0 + M[5] * x1 + M[8] * x2)
 
 
+@kernel
 def add9(A: Mat, B: Mat) -> Mat:
     """``A + B`` for 3x3 matrices."""
     return (A[0] + B[0], A[1] + B[1], A[2] + B[2], A[3] + B[3], A[4] + B[4], A[5] + B[5],
             A[6] + B[6], A[7] + B[7], A[8] + B[8])
 
 
+@kernel
 def sub9(A: Mat, B: Mat) -> Mat:
     """``A - B`` for 3x3 matrices."""
     return (A[0] - B[0], A[1] - B[1], A[2] - B[2], A[3] - B[3], A[4] - B[4], A[5] - B[5],
             A[6] - B[6], A[7] - B[7], A[8] - B[8])
 
 
-def sparse_rows(M: tuple, n: int) -> tuple:
-    """A constant ``n x n`` matrix (``n*n`` entries, row-major) as rows of its ``(column, entry)`` pairs,
-    exact float zeros left out (array entries, e.g. batched parameters, are always kept)."""
-    return tuple(tuple((j, M[n * i + j]) for j in range(n)
-                       if not (isinstance(M[n * i + j], float) and M[n * i + j] == 0.0)) for i in range(n))
+@kernel
+def mv6(A: Mat, B: Mat, C: Mat, D: Mat, x: Vec, y: Vec) -> tuple[Vec, Vec]:
+    """``[[A, B], [C, D]] (x, y)`` for a 6x6 matrix given as 3x3 blocks."""
+    return add(mv(A, x), mv(B, y)), add(mv(C, x), mv(D, y))
 
 
-def mv_sparse(rows: tuple, x: tuple) -> tuple:
-    """``M x`` with ``M`` from :func:`sparse_rows` (structural zeros cost nothing)."""
-    out = []
-    for row in rows:
-        acc: Any = 0.0
-        for j, m in row:
-            acc = acc + m * x[j]
-        out.append(acc)
-    return tuple(out)
-
-
+@kernel
 def mm(A: Mat, B: Mat) -> Mat:
     """``A B``."""
     a0, a1, a2, a3, a4, a5, a6, a7, a8 = A
@@ -92,10 +92,12 @@ def mm(A: Mat, B: Mat) -> Mat:
             a6 * b0 + a7 * b3 + a8 * b6, a6 * b1 + a7 * b4 + a8 * b7, a6 * b2 + a7 * b5 + a8 * b8)
 
 
+@kernel
 def transpose(A: Mat) -> Mat:
     return (A[0], A[3], A[6], A[1], A[4], A[7], A[2], A[5], A[8])
 
 
+@kernel
 def conjugate(Q: Mat, S: Mat, symmetric: bool = False) -> Mat:
     """``Q S Q^T``; with ``symmetric`` (``S = S^T``) only the upper triangle is computed and mirrored."""
     t0, t1, t2, t3, t4, t5, t6, t7, t8 = mm(Q, S)
@@ -112,6 +114,7 @@ def conjugate(Q: Mat, S: Mat, symmetric: bool = False) -> Mat:
             t6 * q0 + t7 * q1 + t8 * q2, t6 * q3 + t7 * q4 + t8 * q5, c22)
 
 
+@kernel
 def times_hat(A: Mat, h: Vec) -> Mat:
     """``A hat(h)``: row ``i`` is ``A[i, :] x h``."""
     h0, h1, h2 = h
@@ -121,6 +124,7 @@ def times_hat(A: Mat, h: Vec) -> Mat:
             a7 * h2 - a8 * h1, a8 * h0 - a6 * h2, a6 * h1 - a7 * h0)
 
 
+@kernel
 def hat_times(h: Vec, A: Mat) -> Mat:
     """``hat(h) A``: column ``j`` is ``h x A[:, j]``."""
     h0, h1, h2 = h
@@ -130,6 +134,7 @@ def hat_times(h: Vec, A: Mat) -> Mat:
             h0 * a3 - h1 * a0, h0 * a4 - h1 * a1, h0 * a5 - h1 * a2)
 
 
+@kernel
 def sym_inv(A: Mat) -> Mat:
     """Inverse of a symmetric 3x3 matrix by its adjugate (closed form)."""
     a, b, c, _, d, e, _, _, f = A
@@ -140,6 +145,7 @@ def sym_inv(A: Mat) -> Mat:
     return (i00, i01, i02, i01, i11, i12, i02, i12, i22)
 
 
+@kernel
 def solve_block(A: Mat, B: Mat, C: Mat, r1: Vec, r2: Vec) -> tuple[Vec, Vec]:
     """Solve ``[[A, B], [B^T, C]] (a, b) = (r1, r2)`` (symmetric positive definite, 3x3 blocks).
 

@@ -46,6 +46,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import _rows as R_
 from . import _validation as val
+from ._jit import kernel
 from .lie import cross, hat
 from .state import State
 from .vehicle import Vehicle
@@ -143,9 +144,11 @@ def _rows(a: NDArray, tail: int) -> tuple:
 
 
 class WingRows(NamedTuple):
-    """One wing's constants as components (floats, or arrays of the parameter batch shape)."""
+    """One wing's constants as components (floats, or arrays of the parameter batch shape).
 
-    G: tuple  # the 6x6 as sparse rows (fwmav._rows.sparse_rows)
+    ``G11 .. G22`` are the 3x3 blocks of the wing's spatial inertia about the hinge (wing frame).
+    """
+
     G11: tuple
     G12: tuple
     G21: tuple
@@ -163,51 +166,80 @@ class Constants(NamedTuple):
 
     body_mass: Any
     body_inertia: tuple
-    wings: tuple[WingRows, WingRows]
+    left: WingRows
+    right: WingRows
 
 
 def constants(vehicle: Vehicle, inertia: Inertia) -> Constants:
     """The kernel's constants of ``vehicle`` with effective wing inertias ``inertia``."""
     p = vehicle.arrays
     G = inertia.G
-    wings = tuple(
-        WingRows(R_.sparse_rows(_rows(G[..., i, :, :], 2), 6), _rows(G[..., i, :3, :3], 2), _rows(G[..., i, :3, 3:], 2),
-                 _rows(G[..., i, 3:, :3], 2), _rows(G[..., i, 3:, 3:], 2), _rows(inertia.G22_inv[..., i, :, :], 2),
+    left, right = (
+        WingRows(_rows(G[..., i, :3, :3], 2), _rows(G[..., i, :3, 3:], 2), _rows(G[..., i, 3:, :3], 2),
+                 _rows(G[..., i, 3:, 3:], 2), _rows(inertia.G22_inv[..., i, :, :], 2),
                  _rows(inertia.K[..., i, :, :], 2), _rows(inertia.G_art[..., i, :, :], 2),
                  _rows(p.hinge[..., i, :], 1), _rows(p.wing_com[..., i, :], 1),
                  _rows(p.wing_mass[..., i, None], 1)[0])
         for i in range(2))
-    return Constants(_rows(p.body_mass[..., None], 1)[0], _rows(p.body_inertia, 2), wings)  # type: ignore[arg-type]
+    return Constants(_rows(p.body_mass[..., None], 1)[0], _rows(p.body_inertia, 2), left, right)
 
 
-def _wing_twist(hinge: tuple, Q: tuple, v: tuple, omega: tuple) -> tuple[tuple, tuple]:
+# Each function below is one term of docs/theory.md ("Newton-Euler (Kirchhoff) evaluation" and
+# "Solving"), on components; all are @kernel (compiled unchanged by fwmav._compiled).
+
+
+@kernel
+def wing_twist(hinge: tuple, Q: tuple, v: tuple, omega: tuple) -> tuple[tuple, tuple]:
     """``A_i (v, omega)``: a torso twist at the hinge, in the wing frame (linear, angular)."""
     return R_.mtv(Q, R_.add(v, R_.cross(omega, hinge))), R_.mtv(Q, omega)
 
 
-def _wing_bias(w: WingRows, Q: tuple, v: tuple, omega: tuple, Omega: tuple, Gamma: tuple,
-               g: float) -> tuple[tuple, tuple]:
-    """Wing wrench terms ``r = ad*_V (G V) - G (u x Omega, w x Omega) + F^g`` at the hinge, wing frame."""
-    u, wq = _wing_twist(w.hinge, Q, v, omega)
-    ww = R_.add(wq, Omega)
-    PH = R_.mv_sparse(w.G, u + ww)
-    P, H = PH[:3], PH[3:]
-    c = R_.mv_sparse(w.G, R_.cross(u, Omega) + R_.cross(ww, Omega))
-    cl, ca = c[:3], c[3:]
-    fg = R_.scale(-g * w.mass, R_.mtv(Q, Gamma))
-    r_lin = R_.sub(R_.add(R_.cross(P, ww), fg), cl)
-    r_ang = R_.sub(R_.add(R_.add(R_.cross(H, ww), R_.cross(P, u)), R_.cross(w.com, fg)), ca)
-    return r_lin, r_ang
+@kernel
+def spatial_momentum(w: WingRows, u: tuple, ang: tuple) -> tuple[tuple, tuple]:
+    """``G_i (u, w)``: the wing's spatial momentum ``(P, H)`` about the hinge for the twist ``(u, w)``."""
+    return R_.mv6(w.G11, w.G12, w.G21, w.G22, u, ang)
 
 
-def _torso_bias(c: Constants, v: tuple, omega: tuple, Gamma: tuple, g: float) -> list:
-    """The torso's own terms ``(m v x omega - m g Gamma, (J omega) x omega)`` (reference point: its CoM)."""
+@kernel
+def coadjoint(P: tuple, H: tuple, u: tuple, ang: tuple) -> tuple[tuple, tuple]:
+    """``ad*_V (P, H) = (P x w, H x w + P x u)`` (Kirchhoff's gyroscopic terms)."""
+    return R_.cross(P, ang), R_.add(R_.cross(H, ang), R_.cross(P, u))
+
+
+@kernel
+def wing_weight(w: WingRows, Q: tuple, Gamma: tuple, g: float) -> tuple[tuple, tuple]:
+    """``W_i``: the weight ``-m_i g Q_i^T Gamma`` at the wing CoM, as a wrench about the hinge (wing frame)."""
+    f = R_.scale(-g * w.mass, R_.mtv(Q, Gamma))
+    return f, R_.cross(w.com, f)
+
+
+@kernel
+def wing_bias(w: WingRows, Q: tuple, v: tuple, omega: tuple, Omega: tuple, Gamma: tuple,
+              g: float) -> tuple[tuple, tuple]:
+    """Wing ``i``'s bracket of ``b``: ``ad*_V (G V) - G ad_V(0, Omega) + W_i`` at the hinge, wing frame.
+
+    ``V = (u, w) = A_i (v, omega) + (0, Omega)``; ``ad_V(0, Omega) = (u x Omega, w x Omega)`` is the
+    joint's velocity-product acceleration.
+    """
+    u, w_torso = wing_twist(w.hinge, Q, v, omega)
+    ang = R_.add(w_torso, Omega)
+    P, H = spatial_momentum(w, u, ang)
+    gyro_lin, gyro_ang = coadjoint(P, H, u, ang)
+    vp_lin, vp_ang = spatial_momentum(w, R_.cross(u, Omega), R_.cross(ang, Omega))
+    wt_lin, wt_ang = wing_weight(w, Q, Gamma, g)
+    return R_.add(R_.sub(gyro_lin, vp_lin), wt_lin), R_.add(R_.sub(gyro_ang, vp_ang), wt_ang)
+
+
+@kernel
+def torso_bias(c: Constants, v: tuple, omega: tuple, Gamma: tuple, g: float) -> tuple[tuple, tuple]:
+    """The torso's bracket ``(m v x omega - m g Gamma, (J omega) x omega)`` (reference point: its CoM)."""
     m = c.body_mass
-    lin = R_.sub(R_.scale(m, R_.cross(v, omega)), R_.scale(g * m, Gamma))
-    return list(lin + R_.cross(R_.mv(c.body_inertia, omega), omega))
+    return (R_.sub(R_.scale(m, R_.cross(v, omega)), R_.scale(g * m, Gamma)),
+            R_.cross(R_.mv(c.body_inertia, omega), omega))
 
 
-def _torso_block(w: WingRows, Q: tuple, articulated: bool) -> tuple[tuple, tuple, tuple]:
+@kernel
+def torso_block(w: WingRows, Q: tuple, articulated: bool) -> tuple[tuple, tuple, tuple]:
     """One wing's share ``A_i^T G A_i`` of the torso block: ``N11, N12, N22`` (body frame, at the CoM).
 
     With ``articulated`` the wing's articulated inertia ``G_art`` (a torque-free joint) replaces ``G``:
@@ -216,97 +248,98 @@ def _torso_block(w: WingRows, Q: tuple, articulated: bool) -> tuple[tuple, tuple
     """
     h = w.hinge
     if articulated:
-        N11 = R_.conjugate(Q, w.G_art, symmetric=True)
+        N11 = R_.conjugate(Q, w.G_art, True)
         N12 = R_.times_hat(N11, R_.scale(-1.0, h))  # -N11 h^
         return N11, N12, R_.hat_times(h, N12)
-    N11 = R_.conjugate(Q, w.G11, symmetric=True)
-    B12 = R_.conjugate(Q, w.G12)
+    N11 = R_.conjugate(Q, w.G11, True)
+    B12 = R_.conjugate(Q, w.G12, False)
     N12 = R_.sub9(B12, R_.times_hat(N11, h))
     B21h = R_.times_hat(R_.transpose(B12), h)
-    N22 = R_.add9(R_.sub9(R_.conjugate(Q, w.G22, symmetric=True), B21h), R_.hat_times(h, N12))
+    N22 = R_.add9(R_.sub9(R_.conjugate(Q, w.G22, True), B21h), R_.hat_times(h, N12))
     return N11, N12, N22
 
 
-def _torso_matrix(c: Constants, Q2: tuple, articulated: bool) -> tuple[tuple, tuple, tuple]:
-    """``M00`` (or the articulated torso inertia) as 3x3 blocks ``[[A, B], [B^T, C]]``."""
-    m, J = c.body_mass, c.body_inertia
-    A: tuple = (m, 0.0, 0.0, 0.0, m, 0.0, 0.0, 0.0, m)
-    B: tuple = (0.0,) * 9
-    C: tuple = J
-    for w, Q in zip(c.wings, Q2, strict=True):
-        N11, N12, N22 = _torso_block(w, Q, articulated)
-        A, B, C = R_.add9(A, N11), R_.add9(B, N12), R_.add9(C, N22)
-    return A, B, C
+@kernel
+def torso_matrix(c: Constants, QL: tuple, QR: tuple, articulated: bool) -> tuple[tuple, tuple, tuple]:
+    """``M00`` (or, ``articulated``, the articulated torso inertia) as 3x3 blocks ``[[A, B], [B^T, C]]``."""
+    m = c.body_mass
+    L11, L12, L22 = torso_block(c.left, QL, articulated)
+    R11, R12, R22 = torso_block(c.right, QR, articulated)
+    A = R_.add9((m, 0.0, 0.0, 0.0, m, 0.0, 0.0, 0.0, m), R_.add9(L11, R11))
+    return A, R_.add9(L12, R12), R_.add9(c.body_inertia, R_.add9(L22, R22))
 
 
-def _transmit(w: WingRows, Q: tuple, f: tuple, m: tuple) -> tuple[tuple, tuple]:
+@kernel
+def hinge_to_body(w: WingRows, Q: tuple, f: tuple, m: tuple) -> tuple[tuple, tuple]:
     """``A_i^T (f, m)``: a wing-frame hinge wrench as a torso wrench (body frame, at the CoM)."""
     fb = R_.mv(Q, f)
     return fb, R_.add(R_.cross(w.hinge, fb), R_.mv(Q, m))
 
 
-def _solve_torso(c: Constants, Q2: tuple, rhs: list, wrenches: list, articulated: bool) -> tuple[tuple, tuple]:
-    """Add the wings' hinge wrenches to ``rhs`` and solve the 6x6 torso system: ``(v_dot, omega_dot)``."""
-    r1, r2 = tuple(rhs[:3]), tuple(rhs[3:])
-    for w, Q, (f, m) in zip(c.wings, Q2, wrenches, strict=True):
-        fb, mb = _transmit(w, Q, f, m)
-        r1, r2 = R_.add(r1, fb), R_.add(r2, mb)
-    return R_.solve_block(*_torso_matrix(c, Q2, articulated), r1, r2)
+@kernel
+def solve_torso(c: Constants, QL: tuple, QR: tuple, b_lin: tuple, b_ang: tuple, wrench_L: tuple,
+                wrench_R: tuple, articulated: bool) -> tuple[tuple, tuple]:
+    """Add the wings' hinge wrenches to the torso rows ``b_0`` and solve the 6x6 system: ``(v_dot, omega_dot)``."""
+    fl, ml = hinge_to_body(c.left, QL, wrench_L[0], wrench_L[1])
+    fr, mr = hinge_to_body(c.right, QR, wrench_R[0], wrench_R[1])
+    A, B, C = torso_matrix(c, QL, QR, articulated)
+    return R_.solve_block(A, B, C, R_.add(b_lin, R_.add(fl, fr)), R_.add(b_ang, R_.add(ml, mr)))
 
 
-def _external_rows(f0: Any, fw: Any) -> tuple[list, list]:
-    """Split external forces into torso (6) and per-wing (2 x 3) components; ``None`` means zero."""
-    return (list(f0) if f0 is not None else [0.0] * 6,
-            [tuple(fw[3 * i:3 * i + 3]) if fw is not None else (0.0, 0.0, 0.0) for i in range(2)])
-
-
-def _biases(c: Constants, Q2: tuple, v: tuple, omega: tuple, Omega2: tuple, Gamma: tuple, g: float,
-            f0: Any, fw: Any) -> tuple[list, list, list]:
-    """Torso right-hand side (its own terms plus ``f0``), per-wing external torques and wrench terms."""
-    rhs, tau = _external_rows(f0, fw)
-    rhs = [a + b for a, b in zip(_torso_bias(c, v, omega, Gamma, g), rhs, strict=True)]
-    r = [_wing_bias(w, Q, v, omega, Om, Gamma, g) for w, Q, Om in zip(c.wings, Q2, Omega2, strict=True)]
-    return rhs, tau, r
-
-
-def torque_driven(c: Constants, Q2: tuple, v: tuple, omega: tuple, Omega2: tuple, Gamma: tuple, g: float,
-                  f0: Any = None, fw: Any = None) -> list:
+@kernel
+def torque_driven(c: Constants, QL: tuple, QR: tuple, v: tuple, omega: tuple, OmL: tuple, OmR: tuple,
+                  Gamma: tuple, g: float, f0: tuple, fw: tuple) -> tuple:
     """Torque-driven accelerations ``(v_dot, omega_dot, Omega_dot_L, Omega_dot_R)`` as 12 components.
 
-    ``Q2`` / ``Omega2``: both wings' rotations (9 components each) and rates (3 each); ``f0`` (6) and
-    ``fw`` (6: left then right) are extra generalized forces, ``None`` for none. The wing blocks are
-    eliminated in closed form (a ball joint passes ``G_art`` and ``r_lin - K (r_ang + tau)``).
+    ``QL, QR`` / ``OmL, OmR``: the wings' rotations (9 components each) and rates (3 each); ``f0`` (6)
+    and ``fw`` (6: left then right) are the generalized forces on the torso and wing rows (joint
+    torques included). The wing blocks are eliminated in closed form: a ball joint passes ``G_art``
+    and ``r_lin - K (r_ang + tau)`` (theory, "Solving: torque-driven").
     """
-    rhs, tau, r = _biases(c, Q2, v, omega, Omega2, Gamma, g, f0, fw)
-    bws, wrenches = [], []
-    for w, (r_lin, r_ang), t in zip(c.wings, r, tau, strict=True):
-        bw = R_.add(r_ang, t)
-        bws.append(bw)
-        wrenches.append((R_.sub(r_lin, R_.mv(w.K, bw)), R_.scale(-1.0, t)))
-    a_lin, a_ang = _solve_torso(c, Q2, rhs, wrenches, articulated=True)
-    out = list(a_lin + a_ang)
-    for w, Q, bw in zip(c.wings, Q2, bws, strict=True):
-        al, aa = _wing_twist(w.hinge, Q, a_lin, a_ang)
-        out += R_.sub(R_.mv(w.G22_inv, R_.sub(bw, R_.mv(w.G21, al))), aa)
-    return out
+    t_lin, t_ang = torso_bias(c, v, omega, Gamma, g)
+    rL_lin, rL_ang = wing_bias(c.left, QL, v, omega, OmL, Gamma, g)
+    rR_lin, rR_ang = wing_bias(c.right, QR, v, omega, OmR, Gamma, g)
+    bL = R_.add(rL_ang, (fw[0], fw[1], fw[2]))  # b_w: the wing rows, joint torque included
+    bR = R_.add(rR_ang, (fw[3], fw[4], fw[5]))
+    tauL, tauR = (-fw[0], -fw[1], -fw[2]), (-fw[3], -fw[4], -fw[5])
+    a_lin, a_ang = solve_torso(c, QL, QR, R_.add(t_lin, (f0[0], f0[1], f0[2])),
+                               R_.add(t_ang, (f0[3], f0[4], f0[5])),
+                               (R_.sub(rL_lin, R_.mv(c.left.K, bL)), tauL),
+                               (R_.sub(rR_lin, R_.mv(c.right.K, bR)), tauR), True)
+    alL, aaL = wing_twist(c.left.hinge, QL, a_lin, a_ang)
+    alR, aaR = wing_twist(c.right.hinge, QR, a_lin, a_ang)
+    dOmL = R_.sub(R_.mv(c.left.G22_inv, R_.sub(bL, R_.mv(c.left.G21, alL))), aaL)
+    dOmR = R_.sub(R_.mv(c.right.G22_inv, R_.sub(bR, R_.mv(c.right.G21, alR))), aaR)
+    return a_lin + a_ang + dOmL + dOmR
 
 
-def shape_driven(c: Constants, Q2: tuple, v: tuple, omega: tuple, Omega2: tuple, Omega_dot2: tuple,
-                 Gamma: tuple, g: float, f0: Any = None, fw: Any = None) -> tuple[list, list]:
-    """Prescribed wing motion: body acceleration (6 components) and joint torques (2 x 3 components)."""
-    rhs, tau_ext, r = _biases(c, Q2, v, omega, Omega2, Gamma, g, f0, fw)
-    rs, wrenches = [], []
-    for w, (r_lin, r_ang), dOm in zip(c.wings, r, Omega_dot2, strict=True):
-        rs.append(r_ang)
-        cl, ca = R_.mv(w.G12, dOm), R_.mv(w.G22, dOm)
-        wrenches.append((R_.sub(r_lin, cl), R_.sub(r_ang, ca)))
-    a_lin, a_ang = _solve_torso(c, Q2, rhs, wrenches, articulated=False)
-    torques = []
-    for w, Q, dOm, r_ang, t in zip(c.wings, Q2, Omega_dot2, rs, tau_ext, strict=True):
-        al, aa = _wing_twist(w.hinge, Q, a_lin, a_ang)
-        need = R_.add(R_.mv(w.G21, al), R_.mv(w.G22, R_.add(aa, dOm)))
-        torques += R_.sub(need, R_.add(r_ang, t))
-    return list(a_lin + a_ang), torques
+@kernel
+def shape_driven(c: Constants, QL: tuple, QR: tuple, v: tuple, omega: tuple, OmL: tuple, OmR: tuple,
+                 dOmL: tuple, dOmR: tuple, Gamma: tuple, g: float, f0: tuple, fw: tuple) -> tuple:
+    """Prescribed wing motion: body acceleration (6 components) then joint torques (2 x 3), 12 components.
+
+    ``M00 a0 = b_0 - sum_i M_0wi Omega_dot_i``, ``tau_i = M_0wi^T a0 + I_i Omega_dot_i - b_wi``
+    (theory, "Solving: shape-driven"); ``f0``, ``fw`` as in :func:`torque_driven`.
+    """
+    t_lin, t_ang = torso_bias(c, v, omega, Gamma, g)
+    rL_lin, rL_ang = wing_bias(c.left, QL, v, omega, OmL, Gamma, g)
+    rR_lin, rR_ang = wing_bias(c.right, QR, v, omega, OmR, Gamma, g)
+    cL_lin, cL_ang = R_.mv(c.left.G12, dOmL), R_.mv(c.left.G22, dOmL)
+    cR_lin, cR_ang = R_.mv(c.right.G12, dOmR), R_.mv(c.right.G22, dOmR)
+    a_lin, a_ang = solve_torso(c, QL, QR, R_.add(t_lin, (f0[0], f0[1], f0[2])),
+                               R_.add(t_ang, (f0[3], f0[4], f0[5])),
+                               (R_.sub(rL_lin, cL_lin), R_.sub(rL_ang, cL_ang)),
+                               (R_.sub(rR_lin, cR_lin), R_.sub(rR_ang, cR_ang)), False)
+    alL, aaL = wing_twist(c.left.hinge, QL, a_lin, a_ang)
+    alR, aaR = wing_twist(c.right.hinge, QR, a_lin, a_ang)
+    needL = R_.add(R_.mv(c.left.G21, alL), R_.mv(c.left.G22, R_.add(aaL, dOmL)))
+    needR = R_.add(R_.mv(c.right.G21, alR), R_.mv(c.right.G22, R_.add(aaR, dOmR)))
+    tauL = R_.sub(needL, R_.add(rL_ang, (fw[0], fw[1], fw[2])))
+    tauR = R_.sub(needR, R_.add(rR_ang, (fw[3], fw[4], fw[5])))
+    return a_lin + a_ang + tauL + tauR
+
+
+ZERO6 = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 
 
 # --------------------------------------------------------------------------- array front end
@@ -329,7 +362,7 @@ def _state_rows(state: State) -> tuple[tuple, tuple, tuple, tuple, tuple]:
 def twist_to_wings(vehicle: Vehicle, Q: NDArray, a0: NDArray) -> NDArray:
     """``A_i a0``: a torso twist (or acceleration) ``(..., 6)`` in each wing frame at the hinge, ``(..., 2, 6)``."""
     a, Q, hinge = _rows(a0, 1), np.asarray(Q), vehicle.arrays.hinge
-    out = [_wing_twist(_rows(hinge[..., i, :], 1), _rows(Q[..., i, :, :], 2), a[:3], a[3:]) for i in range(2)]
+    out = [wing_twist(_rows(hinge[..., i, :], 1), _rows(Q[..., i, :, :], 2), a[:3], a[3:]) for i in range(2)]
     return np.stack(np.broadcast_arrays(*(_stack(lin + ang, (6,)) for lin, ang in out)), axis=-2)
 
 
@@ -343,8 +376,8 @@ def transmit(vehicle: Vehicle, Q: NDArray, wrench: NDArray) -> NDArray:
 def _torso_inertia(vehicle: Vehicle, inertia: Inertia, Q: NDArray, articulated: bool) -> NDArray:
     """``M00`` (or the articulated torso inertia), ``(..., 6, 6)``."""
     Q = np.asarray(Q)
-    A, B, C = _torso_matrix(constants(vehicle, inertia), tuple(_rows(Q[..., i, :, :], 2) for i in range(2)),
-                            articulated)
+    A, B, C = torso_matrix(constants(vehicle, inertia), _rows(Q[..., 0, :, :], 2), _rows(Q[..., 1, :, :], 2),
+                           articulated)
     Bt = R_.transpose(B)
     full = [blk[3 * (i % 3) + j] for i, (left, right) in enumerate([(A, B)] * 3 + [(Bt, C)] * 3)
             for blk, j in [(left, 0), (left, 1), (left, 2), (right, 0), (right, 1), (right, 2)]]
@@ -396,10 +429,10 @@ def external_forces(vehicle: Vehicle, state: State, generalized_force: ArrayLike
     return split_generalized_force(np.asarray(total))
 
 
-def _force_rows(f0: NDArray | float, fw: NDArray | float) -> tuple[tuple | None, tuple | None]:
-    """Components of the torso ``(..., 6)`` and wing ``(..., 2, 3)`` forces (``None`` for a scalar zero)."""
-    f0r = None if np.ndim(f0) == 0 else _rows(np.asarray(f0), 1)
-    fwr = None if np.ndim(fw) == 0 else _rows(np.asarray(fw), 2)
+def _force_rows(f0: NDArray | float, fw: NDArray | float) -> tuple[tuple, tuple]:
+    """Components of the torso ``(..., 6)`` and wing ``(..., 2, 3)`` forces (zeros for a scalar zero)."""
+    f0r = ZERO6 if np.ndim(f0) == 0 else _rows(np.asarray(f0), 1)
+    fwr = ZERO6 if np.ndim(fw) == 0 else _rows(np.asarray(fw), 2)
     return f0r, fwr
 
 
@@ -486,7 +519,7 @@ def accelerations(vehicle: Vehicle, state: State, wing_torques: ArrayLike | None
     c = constants(vehicle, wing_inertia(vehicle, aero))
     Q2, v, om, Om2, Gamma = _state_rows(state)
     f0r, fwr = _force_rows(f0, fw)
-    return _stack(torque_driven(c, Q2, v, om, Om2, Gamma, g, f0r, fwr), (12,))
+    return _stack(torque_driven(c, Q2[0], Q2[1], v, om, Om2[0], Om2[1], Gamma, g, f0r, fwr), (12,))
 
 
 def shape_driven_accelerations(vehicle: Vehicle, state: State, Omega_dot: ArrayLike,
@@ -517,8 +550,8 @@ def shape_driven_accelerations(vehicle: Vehicle, state: State, Omega_dot: ArrayL
     Q2, v, om, Om2, Gamma = _state_rows(state)
     f0r, fwr = _force_rows(f0, fw)
     dOm2 = tuple(_rows(Od[..., i, :], 1) for i in range(2))
-    a0, tau = shape_driven(c, Q2, v, om, Om2, dOm2, Gamma, g, f0r, fwr)
-    return _stack(a0, (6,)), _stack(tau, (2, 3))
+    out = shape_driven(c, Q2[0], Q2[1], v, om, Om2[0], Om2[1], dOm2[0], dOm2[1], Gamma, g, f0r, fwr)
+    return _stack(out[:6], (6,)), _stack(out[6:], (2, 3))
 
 
 def _wing_twists(vehicle: Vehicle, state: State) -> NDArray:

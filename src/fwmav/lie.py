@@ -48,6 +48,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _validation as val
+from ._jit import compiled_as, kernel
 
 __all__ = [
     "hat",
@@ -163,13 +164,67 @@ def _coefficients(theta: NDArray, which: str) -> dict[str, NDArray]:
     return out
 
 
-def _coef(which: str, t2: Any) -> Any:
-    """Coefficient ``which`` of the angle whose square is ``t2`` (a float or an array)."""
+# Taylor coefficients in Horner order (highest power first), for the float kernels.
+_HORNER_A = tuple(float(c) for c in _COEF_A[::-1])
+_HORNER_B = tuple(float(c) for c in _COEF_B[::-1])
+_HORNER_D = tuple(float(c) for c in _COEF_D[::-1])
+
+
+@kernel
+def _horner_float(coef: tuple, t2: float) -> float:
+    acc = 0.0
+    for c in coef:
+        acc = acc * t2 + c
+    return acc
+
+
+@kernel
+def _exp_coefficients_float(t2: float) -> tuple[float, float]:
+    """``A = sin(theta)/theta`` and ``B = (1 - cos theta)/theta^2`` for ``theta^2 = t2`` (floats)."""
+    if not 0.0 <= t2 < math.inf:
+        return math.nan, math.nan
+    theta = math.sqrt(t2)
+    if theta < 1e-4:
+        return _horner_float(_HORNER_A, theta * theta), _horner_float(_HORNER_B, theta * theta)
+    s = math.sin(0.5 * theta)
+    return math.sin(theta) / theta, 2.0 * s * s / (theta * theta)
+
+
+@kernel
+def _dexpinv_coefficient_float(t2: float) -> float:
+    """``D = (1 - (theta/2) cot(theta/2))/theta^2`` for ``theta^2 = t2`` (floats); inf where singular."""
+    if not 0.0 <= t2 < math.inf:
+        return math.nan
+    theta = math.sqrt(t2)
+    if theta < _SERIES_BELOW:
+        return _horner_float(_HORNER_D, theta * theta)
+    half = 0.5 * theta
+    s = math.sin(half)
+    if s == 0.0:  # theta = 2 pi k: the inverse Jacobian is singular there
+        return math.inf
+    return (1.0 - half * math.cos(half) / s) / (theta * theta)
+
+
+def _exp_coefficients(t2: Any) -> tuple[Any, Any]:
+    """``A``, ``B`` of the angle whose square is ``t2`` (a float or an array; compiled: floats)."""
     if isinstance(t2, float):
-        return _scalar(which, math.sqrt(t2)) if t2 >= 0.0 else math.nan
-    return _coefficients(np.sqrt(t2), which)[which]
+        return _exp_coefficients_float(t2)
+    c = _coefficients(np.sqrt(t2), "AB")
+    return c["A"], c["B"]
 
 
+def _dexpinv_coefficient(t2: Any) -> Any:
+    """``D`` of the angle whose square is ``t2`` (a float or an array; compiled: floats)."""
+    if isinstance(t2, float):
+        return _dexpinv_coefficient_float(t2)
+    return _coefficients(np.sqrt(t2), "D")["D"]
+
+
+compiled_as(_exp_coefficients, _exp_coefficients_float)
+compiled_as(_dexpinv_coefficient, _dexpinv_coefficient_float)
+
+
+@kernel
 def _exp_rows(w: tuple) -> tuple:
     """Rodrigues' formula on components: ``w`` 3 components -> 9 entries of ``exp(hat(w))``, row-major.
 
@@ -178,7 +233,7 @@ def _exp_rows(w: tuple) -> tuple:
     w0, w1, w2 = w
     x00, x11, x22, x01, x02, x12 = w0 * w0, w1 * w1, w2 * w2, w0 * w1, w0 * w2, w1 * w2
     t2 = x00 + x11 + x22
-    a, b = _coef("A", t2), _coef("B", t2)
+    a, b = _exp_coefficients(t2)
     aw0, aw1, aw2 = a * w0, a * w1, a * w2
     bx01, bx02, bx12 = b * x01, b * x02, b * x12
     return (1.0 - b * (x11 + x22), bx01 - aw2, bx02 + aw1,
@@ -186,10 +241,11 @@ def _exp_rows(w: tuple) -> tuple:
             bx02 - aw1, bx12 + aw0, 1.0 - b * (x00 + x11))
 
 
+@kernel
 def _jr_inv_rows(w: tuple, u: tuple) -> tuple:
     """``J_r^{-1}(w) u = u + w x u / 2 + D(|w|) w x (w x u)`` on components (hot-path helper)."""
     w0, w1, w2 = w
-    d = _coef("D", w0 * w0 + w1 * w1 + w2 * w2)
+    d = _dexpinv_coefficient(w0 * w0 + w1 * w1 + w2 * w2)
     c0, c1, c2 = w1 * u[2] - w2 * u[1], w2 * u[0] - w0 * u[2], w0 * u[1] - w1 * u[0]
     return (u[0] + 0.5 * c0 + d * (w1 * c2 - w2 * c1),
             u[1] + 0.5 * c1 + d * (w2 * c0 - w0 * c2),

@@ -208,8 +208,8 @@ class _Problem:
         return State._unchecked(R, np.moveaxis(x, 0, -1), Q, np.moveaxis(v, 0, -1), np.moveaxis(om, 0, -1), Om)
 
     def _external(self, t: float, st: State | None) -> tuple[Any, Any]:
-        """Torso (6) and wing (6) force components, ``None`` where zero."""
-        f0 = fw = None
+        """Torso (6) and wing (6) force components (float zeros where there are none)."""
+        f0 = fw = dyn.ZERO6
         if self.aero is not None:
             gf = _checked_array("aero.generalized_force", _user("aero.generalized_force",
                                 self.aero.generalized_force, self.vehicle, st, t),
@@ -218,7 +218,7 @@ class _Problem:
             f0, fw = rows[:6], rows[6:]
         if self.torques is not None:
             tau = self._torque_rows if self._torque_rows is not None else dyn._rows(self.torque_at(t, st), 2)
-            fw = tau if fw is None else tuple(a + b for a, b in zip(fw, tau, strict=True))
+            fw = tau if fw is dyn.ZERO6 else tuple(a + b for a, b in zip(fw, tau, strict=True))
         return f0, fw
 
     def torque_at(self, t: float, st: State | None) -> NDArray:
@@ -274,9 +274,9 @@ class _Problem:
         Q2 = tuple(dyn._rows(Q[..., i, :, :], 2) for i in range(2))
         Om2 = tuple(dyn._rows(Om[..., i, :], 1) for i in range(2))
         dOm2 = tuple(dyn._rows(dOm[..., i, :], 1) for i in range(2))
-        a0, tau = dyn.shape_driven(self.consts, Q2, tuple(yl[3:6]), tuple(yl[6:9]), Om2, dOm2, tuple(R[6:9]),
-                                   self.g, f0, fw)
-        return list(R_.mv(R, yl[3:6])) + a0, tau, Q, Om
+        out = dyn.shape_driven(self.consts, Q2[0], Q2[1], tuple(yl[3:6]), tuple(yl[6:9]), Om2[0], Om2[1],
+                               dOm2[0], dOm2[1], tuple(R[6:9]), self.g, f0, fw)
+        return list(R_.mv(R, yl[3:6])) + list(out[:6]), list(out[6:]), Q, Om
 
     def __call__(self, t: float, rots: NDArray, y: NDArray) -> tuple[NDArray, NDArray]:
         if self.shape_mode:
@@ -288,9 +288,9 @@ class _Problem:
         f0, fw = self._external(t, st)
         rl, yl = [_split(r) for r in rots], _split(y)
         R = rl[0]
-        acc = dyn.torque_driven(self.consts, (rl[1], rl[2]), tuple(yl[3:6]), tuple(yl[6:9]),
-                                (tuple(yl[9:12]), tuple(yl[12:15])), tuple(R[6:9]), self.g, f0, fw)
-        return y[6:15].reshape((3, 3) + y.shape[1:]), _join(list(R_.mv(R, yl[3:6])) + acc)
+        acc = dyn.torque_driven(self.consts, rl[1], rl[2], tuple(yl[3:6]), tuple(yl[6:9]), tuple(yl[9:12]),
+                                tuple(yl[12:15]), tuple(R[6:9]), self.g, f0, fw)
+        return y[6:15].reshape((3, 3) + y.shape[1:]), _join(list(R_.mv(R, yl[3:6])) + list(acc))
 
     # -- packing ------------------------------------------------------------
     def pack(self, s: State) -> tuple[NDArray, NDArray]:

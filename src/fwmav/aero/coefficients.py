@@ -35,6 +35,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .. import _validation as val
+from .._jit import kernel
 
 __all__ = ["CoefficientSet", "Dickinson1999", "SinusoidalCoefficients", "COEFFICIENT_SETS",
            "get_coefficients"]
@@ -49,6 +50,25 @@ class CoefficientSet(Protocol):
     def drag(self, alpha: NDArray) -> NDArray: ...
 
 
+@kernel
+def dickinson1999_lift(alpha: NDArray) -> NDArray:
+    """``C_L = 0.225 + 1.58 sin(2.13 alpha - 7.20 deg)`` (Dickinson, Lehmann & Sane 1999), alpha in rad."""
+    return 0.225 + 1.58 * np.sin(np.deg2rad(2.13 * np.rad2deg(alpha) - 7.20))
+
+
+@kernel
+def dickinson1999_drag(alpha: NDArray) -> NDArray:
+    """``C_D = 1.92 - 1.55 cos(2.04 alpha - 9.82 deg)`` (Dickinson, Lehmann & Sane 1999), alpha in rad."""
+    return 1.92 - 1.55 * np.cos(np.deg2rad(2.04 * np.rad2deg(alpha) - 9.82))
+
+
+@kernel
+def sin2alpha_coefficients(A: float, B: float, C: float, sin_alpha: NDArray,
+                           cos_alpha: NDArray) -> tuple[NDArray, NDArray]:
+    """``C_L = A sin 2a = 2 A s c``, ``C_D = B - C cos 2a = B - C (c^2 - s^2)`` from ``s, c = sin a, cos a``."""
+    return (A * 2.0) * sin_alpha * cos_alpha, B - C * (cos_alpha * cos_alpha - sin_alpha * sin_alpha)
+
+
 @dataclass(frozen=True)
 class Dickinson1999:
     """Dickinson, Lehmann & Sane (1999) robofly fits (see the module docstring)."""
@@ -56,12 +76,10 @@ class Dickinson1999:
     name: str = "dickinson1999"
 
     def lift(self, alpha: NDArray) -> NDArray:
-        a = np.rad2deg(alpha)
-        return 0.225 + 1.58 * np.sin(np.deg2rad(2.13 * a - 7.20))
+        return dickinson1999_lift(np.asarray(alpha, dtype=float))
 
     def drag(self, alpha: NDArray) -> NDArray:
-        a = np.rad2deg(alpha)
-        return 1.92 - 1.55 * np.cos(np.deg2rad(2.04 * a - 9.82))
+        return dickinson1999_drag(np.asarray(alpha, dtype=float))
 
 
 @dataclass(frozen=True)
@@ -99,8 +117,7 @@ class SinusoidalCoefficients:
 
         Optional fast path of the coefficient-set protocol (no trigonometric functions).
         """
-        return (self.lift_amplitude * 2.0) * sin_alpha * cos_alpha, \
-            self.drag_mean - self.drag_amplitude * (cos_alpha * cos_alpha - sin_alpha * sin_alpha)
+        return sin2alpha_coefficients(self.lift_amplitude, self.drag_mean, self.drag_amplitude, sin_alpha, cos_alpha)
 
 
 COEFFICIENT_SETS: dict[str, CoefficientSet] = {

@@ -61,6 +61,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .. import _validation as val
+from .._jit import kernel
 from ..dynamics import _mtv, _mv, _wing_twists, twist_to_wings
 from ..lie import cross
 from ..planform import Planform
@@ -87,9 +88,63 @@ def _checked_cop(user: Callable[[NDArray], NDArray]) -> Callable[[NDArray], NDAr
     return cop
 
 
+@kernel
 def whitney_wood_cop(alpha: NDArray) -> NDArray:
     """Chordwise centre of pressure, fraction of chord behind the leading edge (Whitney & Wood 2010)."""
     return 0.82 * np.abs(alpha) / np.pi + 0.05
+
+
+# Strip formulas of the module docstring, one function per term. They run on floats (one strip, as the
+# compiled loop calls them) and on arrays (all strips of all wings and vehicles at once, as below); all
+# are @kernel (compiled unchanged by fwmav._compiled).
+
+
+@kernel
+def relative_flow(Ux: NDArray, Uz: NDArray) -> tuple[NDArray, NDArray, NDArray, NDArray]:
+    """``|U_x|``, ``|U_z|``, ``|U|`` and the angle of attack ``alpha = arctan(|U_z| / |U_x|)`` in [0, pi/2]."""
+    ax, az = np.abs(Ux), np.abs(Uz)
+    # |U_x| = 0: the ratio is huge or inf and arctan gives pi/2 (= arctan2(|Uz|, |Ux|), at half its cost)
+    return ax, az, np.sqrt(Ux * Ux + Uz * Uz), np.arctan(az / np.maximum(ax, _TINY))
+
+
+@kernel
+def leading_edge_sign(Ux: NDArray) -> NDArray:
+    """``sign(U_x)`` with ``sign(0) = sign(-0) = +1``: which edge of the chord leads (``-0 + 0 = +0``)."""
+    return np.copysign(1.0, Ux + 0.0)
+
+
+@kernel
+def pressure_centre(x0: NDArray, sx: NDArray, cop: NDArray, c: NDArray) -> NDArray:
+    """Chordwise position of the centre of pressure from the pitch axis, ``x_cop`` chords behind the
+    leading (first-moving) edge: ``(x0 - 1/2 + sign(U_x) (1/2 - x_cop)) c``."""
+    return (x0 - 0.5 + sx * (0.5 - cop)) * c
+
+
+@kernel
+def translational_forces(q: NDArray, CL: NDArray, CD: NDArray, Ux: NDArray, Uz: NDArray,
+                         sx: NDArray) -> tuple[NDArray, NDArray, NDArray, NDArray]:
+    """Lift ``q C_L sign(U_x U_z) (U_z, -U_x)`` and drag ``-q C_D (U_x, U_z)``, ``q = rho |U| c dr / 2``:
+    chord-plane components ``(lift_x, lift_z, drag_x, drag_z)``."""
+    qL = q * CL * (sx * np.copysign(1.0, Uz + 0.0))
+    qD = q * CD
+    return qL * Uz, -qL * Ux, -qD * Ux, -qD * Uz
+
+
+@kernel
+def rotational_force(rho: float, C_rot: NDArray, c: NDArray, dr: NDArray, Umag: NDArray, psi_dot: NDArray,
+                     sx: NDArray) -> NDArray:
+    """Normal rotational-circulation force ``rho C_rot |U| psi_dot c^2 dr sign(U_x)`` (Sane & Dickinson 2002)."""
+    return (rho * C_rot * c * c * dr) * Umag * psi_dot * sx
+
+
+@kernel
+def rotational_damping(rho: float, C_rd: float, psi_dot: NDArray, c: NDArray, dr: NDArray,
+                       x0: NDArray) -> tuple[NDArray, NDArray]:
+    """Normal force at the pitch axis and couple about wing y of the rotational damping (Whitney & Wood 2010)."""
+    k = -0.5 * rho * C_rd * psi_dot * np.abs(psi_dot)
+    fn = k * c**3 * (x0**3 - (1 - x0) ** 3) / 3.0 * dr
+    couple = k * c**4 * (x0**4 + (1 - x0) ** 4) / 4.0 * dr  # nose-up, i.e. about -y
+    return fn, -couple
 
 
 @dataclass(frozen=True)
@@ -335,13 +390,10 @@ class QuasiSteady:
             wind = _batch_last(self._wind_wing_frame(state, t, points_body), elements=True)
             Ux = Ux - wind[0]
             Uz = Uz - wind[2]
-        ax, az = np.abs(Ux), np.abs(Uz)
-        U2 = Ux * Ux + Uz * Uz
-        with np.errstate(over="ignore"):  # |Ux| = 0: the ratio is huge or inf and arctan gives pi/2
-            alpha = np.arctan(az / np.maximum(ax, _TINY))  # = arctan2(|Uz|, |Ux|), at half its cost
+        with np.errstate(over="ignore"):
+            ax, az, Umag, alpha = relative_flow(Ux, Uz)
         geo = {k: g[k].reshape(g[k].shape[:2] + tail) for k in ("c", "dr", "x0")}
-        return {"geo": geo, "sr": sr, "w": w, "Ux": Ux, "Uz": Uz, "ax": ax, "az": az, "U2": U2,
-                "Umag": np.sqrt(U2), "alpha": alpha}
+        return {"geo": geo, "sr": sr, "w": w, "Ux": Ux, "Uz": Uz, "ax": ax, "az": az, "Umag": Umag, "alpha": alpha}
 
     def _coefficient_fields(self, st: dict[str, Any]) -> tuple[NDArray, NDArray]:
         """``C_L``, ``C_D`` per element; sets with ``from_sin_cos`` skip the trigonometric functions."""
@@ -363,26 +415,27 @@ class QuasiSteady:
         rho = self.air_density
         c, dr, x0 = g["c"], g["dr"], g["x0"]
         Ux, Uz, Umag, alpha, w = st["Ux"], st["Uz"], st["Umag"], st["alpha"], st["w"]
-        sx = np.copysign(1.0, Ux + 0.0)  # sign with sign(0) = sign(-0) = +1 (-0 + 0 = +0)
+        sx = leading_edge_sign(Ux)
         q = (0.5 * rho) * (c * dr) * Umag  # (..., 2, n)
         CL, CD = self._coefficient_fields(st)
-        qL = q * CL * (sx * np.copysign(1.0, Uz + 0.0))
-        qD = q * CD
-        x_cp = (x0 - 0.5 + sx * (0.5 - self._cop(alpha))) * c
+        lift_x, lift_z, drag_x, drag_z = translational_forces(q, CL, CD, Ux, Uz, sx)
+        x_cp = pressure_centre(x0, sx, self._cop(alpha), c)
         fields: dict[str, tuple[Any, Any, Any, Any]] = {
-            "lift": (qL * Uz, -qL * Ux, x_cp, None),
-            "drag": (-qD * Ux, -qD * Uz, x_cp, None),
+            "lift": (lift_x, lift_z, x_cp, None),
+            "drag": (drag_x, drag_z, x_cp, None),
         }
         psi_dot = -w[1]  # nose-up pitch rate (2, 1, ...)
         if self.rotational:
-            C_rot = np.pi * (0.75 - x0) if self.rotational_coefficient is None else self.rotational_coefficient
-            fields["rotational"] = (None, (rho * C_rot * c * c * dr) * Umag * psi_dot * sx, x_cp, None)
+            fields["rotational"] = (None, rotational_force(rho, self._C_rot(x0), c, dr, Umag, psi_dot, sx), x_cp, None)
         if self.rotational_damping is not None:
-            k = -0.5 * rho * self.rotational_damping * psi_dot * np.abs(psi_dot)
-            fn = k * c**3 * (x0**3 - (1 - x0) ** 3) / 3.0 * dr
-            couple = k * c**4 * (x0**4 + (1 - x0) ** 4) / 4.0 * dr  # nose-up, i.e. about -y
-            fields["damping"] = (None, fn, None, -couple)
+            fn, couple = rotational_damping(rho, self.rotational_damping, psi_dot, c, dr, x0)
+            fields["damping"] = (None, fn, None, couple)
         return st, fields
+
+    def _C_rot(self, x0: NDArray) -> NDArray:
+        """``C_rot = pi (3/4 - x0)`` (Sane & Dickinson 2002) unless ``rotational_coefficient`` overrides it."""
+        return np.pi * (0.75 - x0) if self.rotational_coefficient is None else \
+            np.full_like(x0, self.rotational_coefficient)
 
     @staticmethod
     def _reduce(sr: NDArray, Fx: Any, Fz: NDArray, xp: Any, Cy: Any) -> tuple[NDArray, NDArray]:

@@ -1,0 +1,205 @@
+"""One kernel source, two executions: the :func:`kernel` marker and the backend switch.
+
+The component kernel (``fwmav._rows``, the dynamics kernel, the hot-path Lie
+functions, the quasi-steady strip formulas) is plain Python on floats and on
+batch arrays. Each of its functions is marked with :func:`kernel`, which
+returns the function unchanged and records it. When the compiled backend is
+first needed (the first :func:`fwmav.simulate` that can use it), numba is
+imported, every recorded function is registered with
+``numba.extending.register_jitable`` and the compiled loops of
+``fwmav._compiled`` are built from them: the same source, compiled. Without
+numba, or with ``FWMAV_JIT=0`` (or ``fwmav.config.jit = False``), nothing is
+imported and the NumPy path runs as before.
+
+Where a function must behave differently once compiled (it dispatches on
+"float or array" at run time, which numba does not), :func:`compiled_as` names
+the float implementation numba uses instead; that is the only place the two
+executions differ.
+
+numba caches compiled code per source file and does not notice when a helper
+in another file changes. The cache therefore lives in a directory keyed by the
+package version and a hash of every kernel source file
+(:func:`cache_dir`), so an edit anywhere in the kernel compiles afresh.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib.util
+import os
+import sys
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, TypeVar
+
+F = TypeVar("F", bound=Callable[..., Any])
+
+ENV = "FWMAV_JIT"
+#: The optional extra that provides the compiled path.
+EXTRA = "fast"
+
+_KERNELS: list[Callable[..., Any]] = []
+_COMPILED_AS: list[tuple[Callable[..., Any], Callable[..., Any]]] = []
+_MODULES: set[str] = set()
+
+
+def kernel(fn: F) -> F:
+    """Mark ``fn`` as part of the component kernel (compiled by numba when the backend loads)."""
+    _KERNELS.append(fn)
+    _MODULES.add(fn.__module__)
+    return fn
+
+
+def compiled_as(python_fn: Callable[..., Any], impl: Callable[..., Any]) -> None:
+    """Declare ``impl`` (a :func:`kernel` on floats) as what numba compiles for the run-time
+    dispatcher ``python_fn`` (which picks a float or an array implementation in Python)."""
+    if impl not in _KERNELS:
+        raise ValueError(f"{impl.__name__} must be marked @kernel")
+    _COMPILED_AS.append((python_fn, impl))
+
+
+def _env_enabled() -> tuple[bool, str]:
+    raw = os.environ.get(ENV)
+    if raw is None or raw.strip() == "":
+        return True, ""
+    value = raw.strip().lower()
+    if value in ("0", "false", "no", "off"):
+        return False, f"{ENV}={raw}"
+    if value in ("1", "true", "yes", "on"):
+        return True, ""
+    raise ValueError(f"{ENV} must be 0 or 1 (or true/false), got {raw!r}")
+
+
+@dataclass
+class Config:
+    """Run-time switches of fwmav (``fwmav.config``).
+
+    Attributes
+    ----------
+    jit : bool
+        Use the compiled (numba) path when it is installed and the run allows
+        it. Initialised from the environment variable ``FWMAV_JIT`` (``0``
+        turns it off); set ``fwmav.config.jit = False`` to turn it off in a
+        session.
+    """
+
+    jit: bool = True
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        if name == "jit" and not isinstance(value, bool):
+            raise TypeError(f"config.jit must be True or False, got {value!r}")
+        if name not in ("jit",):
+            raise AttributeError(f"fwmav.config has no setting {name!r}")
+        object.__setattr__(self, name, value)
+
+
+config = Config(jit=_env_enabled()[0])
+
+_backend: Any = None
+_backend_error: str | None = None
+
+
+def numba_installed() -> bool:
+    """Whether numba can be imported (without importing it)."""
+    return importlib.util.find_spec("numba") is not None
+
+
+def unavailable_reason() -> str | None:
+    """Why the compiled path is off (``None`` if it is available)."""
+    if not config.jit:
+        env_on, why = _env_enabled()
+        return f"turned off ({why})" if not env_on and why else "turned off (fwmav.config.jit = False)"
+    if _backend_error is not None:
+        return _backend_error
+    if not numba_installed():
+        return f'numba is not installed (pip install "fwmav[{EXTRA}]")'
+    return None
+
+
+def backend() -> Any:
+    """The compiled backend module, loading it on first use; ``None`` if it is unavailable."""
+    global _backend, _backend_error
+    if unavailable_reason() is not None:
+        return None
+    if _backend is None:
+        try:
+            from . import _compiled
+        except ImportError as exc:  # numba present but broken (e.g. a numpy it does not support)
+            _backend_error = f"numba could not be imported ({exc})"
+            return None
+        _backend = _compiled
+    return _backend
+
+
+def loaded() -> bool:
+    """Whether the compiled backend has been loaded in this process."""
+    return _backend is not None
+
+
+def kernel_sources() -> list[Path]:
+    """The source files of the kernel and of the compiled loops (what the cache key hashes)."""
+    import fwmav
+
+    root = Path(fwmav.__file__).parent
+    names = sorted(_MODULES | {"fwmav._compiled", "fwmav._jit"})
+    return [root.joinpath(*n.split(".")[1:]).with_suffix(".py") for n in names]
+
+
+def source_hash() -> str:
+    """SHA-256 (first 16 hex digits) of the kernel sources, in a fixed order."""
+    h = hashlib.sha256()
+    for p in kernel_sources():
+        h.update(p.name.encode())
+        h.update(p.read_bytes())
+    return h.hexdigest()[:16]
+
+
+def cache_dir() -> Path:
+    """Where numba's cache of the compiled loops lives: ``<cache>/fwmav/<version>-<hash>``.
+
+    ``FWMAV_CACHE_DIR`` overrides the base (default ``$XDG_CACHE_HOME`` or ``~/.cache``).
+    """
+    from . import __version__
+
+    base = os.environ.get("FWMAV_CACHE_DIR") or os.path.join(
+        os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache"), "fwmav")
+    return Path(base) / f"{__version__}-{source_hash()}"
+
+
+def info() -> dict[str, Any]:
+    """What fwmav runs on: versions, and which path ``simulate`` takes and why.
+
+    Returns
+    -------
+    dict
+        ``version``, ``python``, ``numpy``, ``numba`` (version or ``None``),
+        ``jit`` (the setting), ``path`` (``"compiled"`` or ``"numpy"``: what a
+        run of built-in objects takes), ``reason`` (why not compiled, or
+        ``None``), ``loaded`` (whether the compiled loops are built in this
+        process) and ``cache_dir``.
+    """
+    import numpy as np
+
+    from . import __version__
+
+    numba_version = None
+    if numba_installed():
+        try:
+            from importlib.metadata import version
+
+            numba_version = version("numba")
+        except Exception:  # pragma: no cover - metadata missing
+            numba_version = "unknown"
+    reason = unavailable_reason()
+    return {
+        "version": __version__,
+        "python": sys.version.split()[0],
+        "numpy": np.__version__,
+        "numba": numba_version,
+        "jit": config.jit,
+        "path": "numpy" if reason else "compiled",
+        "reason": reason,
+        "loaded": loaded(),
+        "cache_dir": str(cache_dir()) if numba_version else None,
+    }
