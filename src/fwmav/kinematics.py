@@ -491,6 +491,13 @@ class Flapping:
         Omega_dot = np.stack([dOL, -(dOR @ S)], axis=-2)
         return Q, Omega, Omega_dot
 
+    def tabulate(self, t: NDArray) -> tuple[NDArray, NDArray, NDArray]:
+        """The motion at the times ``t (m,)`` in one vectorized call: ``(m, 2, 3, 3), (m, 2, 3), (m, 2, 3)``.
+
+        The compiled path of :func:`fwmav.simulate` tabulates a chunk of stage times this way.
+        """
+        return self(np.asarray(t, dtype=float))
+
 
 def wing_angles(Q: ArrayLike, stroke_plane_angle: float = 0.0) -> NDArray:
     """Inverse of the angle convention: ``(phi, theta, psi)`` of wing rotations.

@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from . import _accelerated
 from . import _rows as R_
 from . import _validation as val
 from . import dynamics as dyn
@@ -120,6 +121,11 @@ class Trajectory:
         For each event function, the flat batch index of the vehicle that fired.
     n_steps, n_rejected : int
         Accepted and rejected steps.
+    path : {"numpy", "compiled"}
+        Which implementation ran (see ``docs/performance.md``): the compiled
+        numba loops (``pip install "fwmav[fast]"``) or the NumPy path.
+    path_reason : str or None
+        Why the run took the NumPy path (``None`` when it ran compiled).
     """
 
     t: NDArray
@@ -137,6 +143,8 @@ class Trajectory:
     i_events: list | None = None
     n_steps: int = 0
     n_rejected: int = 0
+    path: str = "numpy"
+    path_reason: str | None = None
 
     def __len__(self) -> int:
         return int(self.t.shape[0])
@@ -319,22 +327,35 @@ class _Problem:
         return rots.copy(), y.copy(), None
 
     def unpack_many(self, times: NDArray, rots: NDArray, y: NDArray, extra: list | None) -> tuple[State, NDArray]:
-        """States ``(n, *batch)`` and torques from stacked solver-layout records ``(n, k, 9, ...)``, ``(n, m, ...)``."""
+        """States ``(n, *batch)`` and torques from stacked solver-layout records ``(n, k, 9, ...)``, ``(n, m, ...)``.
+
+        ``extra``: blocks of what :meth:`record` returns beyond the state, each with a leading axis of saved
+        times (``None`` entries: nothing recorded); computed here if ``None``.
+        """
         n, b = rots.shape[0], self.batch
         if extra is None:
-            extra = [self.record(float(t), r, yy)[2] for t, r, yy in zip(times, rots, y, strict=True)]
+            extra = [_as_block(self.record(float(t), r, yy)[2]) for t, r, yy in zip(times, rots, y, strict=True)]
         r = np.moveaxis(rots, (1, 2), (-2, -1)).reshape((n,) + b + (rots.shape[1], 3, 3))
         vec = np.moveaxis(y, 1, -1)
         R, x, v, om = r[..., 0, :, :], vec[..., 0:3], vec[..., 3:6], vec[..., 6:9]
         if self.shape_mode:
-            tau = np.stack([np.moveaxis(e[0].reshape((2, 3) + b), (0, 1), (-2, -1)) for e in extra])
-            Q = np.stack([np.broadcast_to(e[1], b + (2, 3, 3)) for e in extra])
-            Om = np.stack([np.broadcast_to(e[2], b + (2, 3)) for e in extra])
+            tau = np.concatenate([np.moveaxis(e[0].reshape((len(e[0]), 2, 3) + b), (1, 2), (-2, -1)) for e in extra])
+            Q = np.concatenate([np.broadcast_to(e[1], (len(e[1]),) + b + (2, 3, 3)) for e in extra])
+            Om = np.concatenate([np.broadcast_to(e[2], (len(e[2]),) + b + (2, 3)) for e in extra])
         else:
             Q, Om = r[..., 1:, :, :], vec[..., 9:15].reshape((n,) + b + (2, 3))
-            tau = np.stack(extra) if callable(self.torques) else np.broadcast_to(
+            tau = np.concatenate(extra) if callable(self.torques) else np.broadcast_to(
                 self.torque_at(0.0, None), (n,) + b + (2, 3)).copy()
         return State._unchecked(*(np.ascontiguousarray(a) for a in (R, x, Q, v, om, Om))), tau
+
+
+def _as_block(e: Any) -> Any:
+    """One saved time's extra record as a block with a leading time axis of length 1."""
+    if e is None:
+        return None
+    if isinstance(e, tuple):
+        return tuple(np.asarray(a)[None] for a in e)
+    return np.asarray(e)[None]
 
 
 def _check_kinematics(value: Any, batch: tuple[int, ...]) -> tuple[NDArray, NDArray, NDArray]:
@@ -378,7 +399,7 @@ def _join(comps: list) -> NDArray:
 
 
 class _Saved:
-    """The saved part of a run: times and solver-layout copies, converted to a State once at the end."""
+    """The saved part of a run: times and solver-layout blocks, converted to a State once at the end."""
 
     def __init__(self, prob: _Problem) -> None:
         self.prob = prob
@@ -389,14 +410,18 @@ class _Saved:
 
     def keep(self, t: float, rots: NDArray, y: NDArray) -> None:
         r, yy, e = self.prob.record(t, rots, y)
-        self.t.append(float(t))
-        self.rots.append(r)
-        self.y.append(yy)
-        self.extra.append(e)
+        self.add([float(t)], r[None], yy[None], _as_block(e))
+
+    def add(self, t: list[float], rots: NDArray, y: NDArray, extra: Any) -> None:
+        """Blocks of saved times: ``rots (m, k, 9, ...)``, ``y (m, n, ...)``, ``extra`` as :func:`_as_block`."""
+        self.t.extend(t)
+        self.rots.append(rots)
+        self.y.append(y)
+        self.extra.append(extra)
 
     def result(self) -> tuple[NDArray, State, NDArray]:
         t = np.asarray(self.t)
-        states, tau = self.prob.unpack_many(t, np.stack(self.rots), np.stack(self.y), self.extra)
+        states, tau = self.prob.unpack_many(t, np.concatenate(self.rots), np.concatenate(self.y), self.extra)
         return t, states, tau
 
 
@@ -566,6 +591,7 @@ def simulate(vehicle: Vehicle, state0: State, duration: float, dt: float, *,
     saved = _Saved(prob)
     n_done = 0
     status, message = 0, "The solver successfully reached the end of the integration interval."
+    backend, reason = _accelerated.plan(prob, adaptive=False)
 
     def build() -> Trajectory:
         t, states, tau = saved.result()
@@ -573,17 +599,24 @@ def simulate(vehicle: Vehicle, state0: State, duration: float, dt: float, *,
             t=t, states=states, wing_torques=tau, vehicle=vehicle, gravity=g,
             aero=aero, mode="shape" if kinematics is not None else "torque", method=tab.name,
             status=status, message=message, nfev=tab.stages * n_done, n_steps=n_done,
+            path="compiled" if backend is not None else "numpy", path_reason=reason,
         )
 
     try:
         _keep_first(saved, rots, y)
+        planned = -1
+        if backend is not None:
+            rots, y, n_done, planned = _accelerated.run_fixed(backend, prob, tab, rots, y, dt, duration, n_steps,
+                                                              save_every, saved, feedback, beat_steps)
+            if n_done < n_steps:  # a failure ahead: the NumPy loop reproduces and reports it
+                reason = f"compiled up to step {n_done}, then the NumPy path"
         with np.errstate(all="ignore"):
-            for k in range(n_steps):
+            for k in range(n_done, n_steps):
                 t_k = time_of(k)
                 t_next = time_of(k + 1)
                 failure = source = cause = None
                 try:
-                    if beat_steps and k and k % beat_steps == 0:  # a new wingbeat: the feedback plans it
+                    if beat_steps and k and k % beat_steps == 0 and k != planned:  # a new wingbeat: plan it
                         prob.kin = _user("kinematics.plan", feedback.plan, t_k, prob.unpack(t_k, rots, y)[0][0],
                                          prob.kin)
                     new_rots, new_y = solver_step(prob, t_k, rots, y, t_next - t_k, tab)

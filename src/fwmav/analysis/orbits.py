@@ -74,6 +74,19 @@ class StackedKinematics:
         return tuple(np.stack([np.asarray(o[j], dtype=float) for o in outs])[self._index]  # type: ignore[return-value]
                      for j in range(3))
 
+    def tabulate(self, t: NDArray) -> tuple[NDArray, NDArray, NDArray]:
+        """The motion at the times ``t (m,)``: ``(m, B, 2, 3, 3), (m, B, 2, 3), (m, B, 2, 3)`` (when every member
+        can tabulate; otherwise one call per time)."""
+        t = np.asarray(t, dtype=float)
+        outs = [k.tabulate(t) if hasattr(k, "tabulate") else _per_time(k, t) for k in self._unique]
+        return tuple(np.stack([np.asarray(o[j], dtype=float) for o in outs], axis=1)[:, self._index]  # type: ignore[return-value]
+                     for j in range(3))
+
+
+def _per_time(kinematics: Callable, t: NDArray) -> tuple[NDArray, NDArray, NDArray]:
+    outs = [kinematics(float(tt)) for tt in t]
+    return tuple(np.stack([np.asarray(o[j], dtype=float) for o in outs]) for j in range(3))  # type: ignore[return-value]
+
 
 def _reference_length(vehicle: Vehicle) -> float:
     """Wing length (planform span + root offset), or twice the hinge-to-CoM distance."""

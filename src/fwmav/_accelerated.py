@@ -1,0 +1,279 @@
+"""The compiled path of :func:`fwmav.simulate`: which runs take it, and the driver that feeds it.
+
+:func:`plan` decides, before a run, whether it can run compiled and says why not
+otherwise. The drivers pack the run for ``fwmav._compiled`` and advance it in
+chunks:
+
+* **Fixed step** (:func:`run_fixed`). The prescribed wing motion of a chunk is
+  *tabulated* at the exact stage times ``t_k + c_i h`` the NumPy path would
+  evaluate it at: one vectorized call for kinematics with a ``tabulate(t)``
+  method (:class:`fwmav.kinematics.Flapping`, stacked batches), one call per
+  distinct time for any other callable. State-feedback kinematics are planned
+  in Python at each wingbeat boundary, between chunks. Results equal the NumPy
+  path's to rounding.
+* **Adaptive** (:func:`run_adaptive`): torque-driven runs with constant
+  torques, step control compiled.
+
+Anything that fails inside a chunk (a non-finite state, a kinematics callable
+raising) hands the run back to the NumPy loop at the start of the failing
+step, with everything computed so far kept: the NumPy loop then reproduces the
+failure and reports it exactly as it always does.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from . import _jit
+from . import dynamics as dyn
+
+#: Memory a chunk's saved states and tabulated wing motion may take (bytes).
+CHUNK_BYTES = 32 * 2**20
+#: Most steps per chunk (bounds the latency of an interrupt and the table's size).
+CHUNK_STEPS = 8192
+
+
+def plan(prob: Any, adaptive: bool, t_eval: Any = None, events: Any = None) -> tuple[Any, str | None]:
+    """``(backend, None)`` if the run can take the compiled path, else ``(None, reason)``."""
+    reason = _jit.unavailable_reason()
+    if reason is not None:
+        return None, reason
+    if callable(prob.torques):
+        return None, "wing_torques is a user callable (t, state)"
+    if prob.aero is not None:
+        from .aero.quasi_steady import QuasiSteady
+
+        if type(prob.aero) is not QuasiSteady:
+            return None, f"the aerodynamic model {type(prob.aero).__name__} is user code"
+    if adaptive:
+        if prob.shape_mode:
+            return None, "an adaptive shape-driven run evaluates the wing motion at stage times not known ahead"
+        if t_eval is not None or (events is not None and events != []):
+            return None, "t_eval and events use the dense output of the NumPy solver"
+    be = _jit.backend()
+    if be is None:
+        return None, _jit.unavailable_reason()
+    why = be.compilable_aero(prob.aero)
+    if why is not None:
+        return None, why
+    return be, None
+
+
+class _Packed:
+    """The run's constants for the compiled loops."""
+
+    def __init__(self, be: Any, prob: Any, tab: Any) -> None:
+        self.be = be
+        self.B = math.prod(prob.batch)
+        self.P = be.pack_constants(prob.consts, prob.batch)
+        tau = np.zeros((1, 6)) if prob.torques is None else np.broadcast_to(
+            np.asarray(prob.torques, dtype=float), prob.batch + (2, 3)).reshape(-1, 6)
+        self.tau = np.ascontiguousarray(tau)
+        self.ap, self.elem = be.pack_aero(prob.aero, prob.vehicle)
+        self.A, self.b, self.c, self.e, self.cg = be.pack_tableau(tab)
+
+
+def _to_rows(prob: Any, rots: NDArray, y: NDArray) -> tuple[NDArray, NDArray]:
+    """Solver layout ``(k, 9, *batch)``, ``(n, *batch)`` to vehicle rows ``(B, k, 9)``, ``(B, n)``."""
+    k, n = rots.shape[0], y.shape[0]
+    return (np.ascontiguousarray(np.moveaxis(rots.reshape(k, 9, -1), -1, 0)),
+            np.ascontiguousarray(np.moveaxis(y.reshape(n, -1), -1, 0)))
+
+
+def _from_rows(prob: Any, rot: NDArray, vec: NDArray) -> tuple[NDArray, NDArray]:
+    """Vehicle rows with a leading time axis ``(m, B, k, 9)``, ``(m, B, n)`` to solver-layout blocks."""
+    m, _, k, _ = rot.shape
+    b = prob.batch
+    return (np.moveaxis(rot, 1, -1).reshape((m, k, 9) + b),
+            np.moveaxis(vec, 1, -1).reshape((m, vec.shape[2]) + b))
+
+
+# --------------------------------------------------------------------------- tabulated wing motion
+
+
+def _tabulate(prob: Any, times: NDArray) -> NDArray:
+    """The wing motion at ``times`` as rows ``(m, 1 or B, 30)``: ``Q_L, Q_R, Omega_L, Omega_R`` and their rates.
+
+    Raises ``fwmav.simulation.CallableError`` (bad output) or any exception of the callable.
+    """
+    from .simulation import CallableError, _check_kinematics, _user
+
+    kin = prob.kin
+    batch = prob.batch
+    tab = getattr(kin, "tabulate", None)
+    if callable(tab):
+        Q, Om, dOm = _user("kinematics", tab, times)
+        m = times.shape[0]
+        try:
+            Q = np.asarray(Q, dtype=float)
+            Om, dOm = np.asarray(Om, dtype=float), np.asarray(dOm, dtype=float)
+            kb = Q.shape[1:-3]
+            if kb not in ((), batch) or Q.shape != (m,) + kb + (2, 3, 3) or Om.shape != (m,) + kb + (2, 3) \
+                    or dOm.shape != Om.shape:
+                raise ValueError(f"tabulate returned shapes {Q.shape}, {Om.shape}, {dOm.shape}")
+        except (TypeError, ValueError) as exc:
+            raise CallableError("kinematics", f"tabulate(t) returned bad output ({exc})") from exc
+        if not (np.isfinite(Q).all() and np.isfinite(Om).all() and np.isfinite(dOm).all()):
+            raise CallableError("kinematics", "returned non-finite values")
+        err = float(np.abs(np.swapaxes(Q, -1, -2) @ Q - np.eye(3)).max()) if Q.size else 0.0
+        if err > 1e-9 or (Q.size and float(np.linalg.det(Q).min()) < 0.0):
+            raise CallableError("kinematics", f"returned a Q that is not a rotation (max |Q^T Q - I| = {err:.3e})")
+    else:
+        outs = [_check_kinematics(_user("kinematics", kin, float(t)), batch) for t in times]
+        shapes = {o[0].shape for o in outs}
+        target = (2, 3, 3) if shapes == {(2, 3, 3)} else batch + (2, 3, 3)
+        Q = np.stack([np.broadcast_to(o[0], target) for o in outs])
+        Om = np.stack([np.broadcast_to(o[1], target[:-1]) for o in outs])
+        dOm = np.stack([np.broadcast_to(o[2], target[:-1]) for o in outs])
+    m = times.shape[0]
+    parts = [Q.reshape(m, -1, 18), Om.reshape(m, -1, 6), dOm.reshape(m, -1, 6)]
+    return np.ascontiguousarray(np.concatenate(parts, axis=-1))
+
+
+# --------------------------------------------------------------------------- fixed step
+
+
+def run_fixed(be: Any, prob: Any, tab: Any, rots: NDArray, y: NDArray, dt: float, duration: float, n_steps: int,
+              save_every: int, saved: Any, feedback: Any, beat_steps: int) -> tuple[NDArray, NDArray, int, int]:
+    """Advance compiled from step 0; ``(rots, y, steps done, step planned last)``.
+
+    Stops early (leaving the rest to the NumPy loop) at a failing step, or at a chunk whose wing motion
+    cannot be tabulated.
+    """
+    from .simulation import CallableError, _user
+
+    pk = _Packed(be, prob, tab)
+    rot, vec = _to_rows(prob, rots, y)
+    B, k_rot, n_vec = rot.shape[0], rot.shape[1], vec.shape[1]
+    s = tab.stages
+
+    def times_of(k: int) -> float:  # as the NumPy loop's step times
+        return min(k * dt, duration)
+
+    per_save = B * (k_rot * 9 + n_vec + 6) * 8
+    per_step_table = (s + 1) * 30 * 8 * (B if prob.shape_mode else 0)
+    chunk = max(1, min(CHUNK_STEPS, CHUNK_BYTES // max(1, per_save // save_every + per_step_table)))
+    k = 0
+    planned = -1
+    c = pk.c
+    while k < n_steps:
+        if beat_steps and k and k % beat_steps == 0:
+            state = prob.unpack(times_of(k), *_from_solver(prob, rot, vec))[0][0]
+            try:
+                prob.kin = _user("kinematics.plan", feedback.plan, times_of(k), state, prob.kin)
+            except CallableError:
+                break
+            planned = k
+        k_end = min(n_steps, k + chunk)
+        if beat_steps:
+            k_end = min(k_end, (k // beat_steps + 1) * beat_steps)
+        steps = np.arange(k, k_end + 1)
+        times = np.minimum(steps * dt, duration)
+        h = np.diff(times)
+        n = k_end - k
+        if prob.shape_mode:
+            stage_t = times[:-1, None] + c[None, :] * h[:, None]
+            all_t = np.concatenate([stage_t.ravel(), times[1:]])
+            uniq, inv = np.unique(all_t, return_inverse=True)
+            try:
+                table = _tabulate(prob, uniq)
+            except CallableError:
+                break
+            rows = np.ascontiguousarray(inv[:n * s].reshape(n, s))
+            end_rows = np.ascontiguousarray(inv[n * s:])
+        else:
+            table, rows, end_rows = np.zeros((1, 1, 30)), np.zeros((n, s), dtype=np.int64), np.zeros(n, np.int64)
+        global_step = steps[1:]
+        is_saved = (global_step % save_every == 0) | (global_step == n_steps)
+        save_row = np.where(is_saved, np.cumsum(is_saved) - 1, -1).astype(np.int64)
+        m = int(is_saved.sum())
+        out_rot = np.empty((m, B, k_rot, 9))
+        out_vec = np.empty((m, B, n_vec))
+        out_wt = np.empty((m, B, 6))
+        failed = np.full(B, -1, dtype=np.int64)
+        start_rot, start_vec = rot.copy(), vec.copy()
+        be.fixed_steps(prob.shape_mode, pk.P, pk.tau, pk.ap, pk.elem, prob.g, rot, vec, times, table, rows,
+                       end_rows, save_row, pk.A, pk.b, pk.cg, out_rot, out_vec, out_wt, failed)
+        if (failed >= 0).any():  # redo up to the first failing step; the NumPy loop takes it from there
+            k_fail = int(failed[failed >= 0].min())
+            rot, vec = start_rot, start_vec
+            if k_fail:
+                keep = save_row[:k_fail]
+                m = int((keep >= 0).sum())
+                be.fixed_steps(prob.shape_mode, pk.P, pk.tau, pk.ap, pk.elem, prob.g, rot, vec, times[:k_fail + 1],
+                               table, rows, end_rows, save_row, pk.A, pk.b, pk.cg, out_rot, out_vec, out_wt, failed)
+                _save(prob, saved, times[1:k_fail + 1][keep >= 0], out_rot[:m], out_vec[:m], out_wt[:m], table,
+                      end_rows[:k_fail][keep >= 0])
+            k += k_fail
+            break
+        _save(prob, saved, times[1:][is_saved], out_rot, out_vec, out_wt, table, end_rows[is_saved])
+        k = k_end
+    r, v = _from_solver(prob, rot, vec)
+    return r, v, k, planned
+
+
+def _from_solver(prob: Any, rot: NDArray, vec: NDArray) -> tuple[NDArray, NDArray]:
+    """Vehicle rows ``(B, k, 9)``, ``(B, n)`` back to solver layout (copies)."""
+    r, v = _from_rows(prob, rot[None], vec[None])
+    return np.ascontiguousarray(r[0]), np.ascontiguousarray(v[0])
+
+
+def _save(prob: Any, saved: Any, t: NDArray, out_rot: NDArray, out_vec: NDArray, out_wt: NDArray,
+          table: NDArray, end_rows: NDArray) -> None:
+    if not t.size:
+        return
+    r, v = _from_rows(prob, out_rot, out_vec)
+    extra = None
+    if prob.shape_mode:
+        m, b = t.shape[0], prob.batch
+        kb = () if table.shape[1] == 1 else b
+        rows = table[end_rows]
+        tau = np.moveaxis(out_wt, 1, -1).reshape((m, 6) + b)
+        extra = (tau, rows[..., :18].reshape((m,) + kb + (2, 3, 3)), rows[..., 18:24].reshape((m,) + kb + (2, 3)))
+    saved.add(t.tolist(), r, v, extra)
+
+
+# --------------------------------------------------------------------------- adaptive
+
+
+class AdaptiveResult:
+    """What :func:`run_adaptive` leaves: state, counters and the failure, if any."""
+
+    def __init__(self, rots: NDArray, y: NDArray, t: float, nfev: int, n_accepted: int, n_rejected: int,
+                 status: int) -> None:
+        self.rotations, self.vectors, self.t = rots, y, t
+        self.nfev, self.n_accepted, self.n_rejected, self.status = nfev, n_accepted, n_rejected, status
+
+
+#: Saved rows per call of the compiled adaptive loop.
+ADAPTIVE_ROWS = 4096
+
+
+def run_adaptive(be: Any, prob: Any, tab: Any, rots: NDArray, y: NDArray, duration: float, max_step: float,
+                 rtol: float, atol: float, first_step: float | None, save_every: int,
+                 saved: Any) -> AdaptiveResult:
+    """The adaptive loop compiled (torque-driven, constant torques), saving every ``save_every``-th step."""
+    pk = _Packed(be, prob, tab)
+    rot, vec = _to_rows(prob, rots, y)
+    B, k_rot, n_vec = rot.shape[0], rot.shape[1], vec.shape[1]
+    control = np.array([0.0, duration, first_step or 0.0, max_step, rtol, atol, 0, 0, 0, 0, 0], dtype=float)
+    K0, L0 = np.zeros((B, k_rot, 3)), np.zeros((B, n_vec))
+    while True:
+        out_t = np.empty(ADAPTIVE_ROWS)
+        out_rot = np.empty((ADAPTIVE_ROWS, B, k_rot, 9))
+        out_vec = np.empty((ADAPTIVE_ROWS, B, n_vec))
+        with np.errstate(all="ignore"):
+            m = be.adaptive_steps(pk.P, pk.tau, pk.ap, pk.elem, prob.g, rot, vec, control, pk.A, pk.b, pk.c,
+                                  pk.e, tab.order, tab.fsal, save_every, out_t, out_rot, out_vec, K0, L0)
+        if m:
+            r, v = _from_rows(prob, out_rot[:m], out_vec[:m])
+            saved.add(out_t[:m].tolist(), r, v, None)
+        if control[9] != 0 or control[0] >= duration:
+            break
+    r, v = _from_solver(prob, rot, vec)
+    return AdaptiveResult(r, v, float(control[0]), int(control[6]), int(control[7]), int(control[8]),
+                          int(control[9]))

@@ -1,0 +1,564 @@
+"""The compiled backend: numba loops built from the ``@kernel`` source (``fwmav._jit``).
+
+Importing this module imports numba, registers every kernel function with
+``numba.extending.register_jitable`` (so the dynamics, Lie and strip formulas
+compile from the very source the NumPy path runs) and defines the compiled
+entry points. It is imported lazily, by :func:`fwmav._jit.backend`, never by
+``import fwmav``.
+
+Data layout: one vehicle per row. Rotations ``(B, k, 9)`` (row-major
+entries; ``k = 3``: torso and wings, torque-driven, or ``k = 1``: torso,
+shape-driven), vectors ``(B, n)`` (``x, v, omega`` and, torque-driven,
+``Omega_L, Omega_R``). Vehicle constants are packed by
+:func:`pack_constants` into ``(1 or B, N_CONST)`` rows, the quasi-steady
+model by :func:`pack_aero`, the tableau by :func:`pack_tableau`. A batch runs
+as a ``prange`` loop over its vehicles.
+
+What is written here (and not in the kernel) is the bookkeeping of a loop: the
+stage combination of the Runge-Kutta-Munthe-Kaas and Crouch-Grossman
+tableaus, the step-size controller of the adaptive method (the same rules as
+:class:`fwmav.integrators.AdaptiveLieSolver`), and the strip loop that sums the
+quasi-steady formulas over the span.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from typing import Any
+
+import numba
+import numpy as np
+from numba import njit, prange
+from numba.extending import overload, register_jitable
+
+from . import _jit
+from . import _rows as R_
+from . import dynamics as dyn
+from . import lie as _lie  # noqa: F401  (records the Lie kernels)
+from .aero import coefficients as co
+from .aero import quasi_steady as qs
+from .lie import _exp_rows, _jr_inv_rows
+
+
+def _typer(impl: Any) -> Any:
+    def typer(*args: Any) -> Any:
+        return impl
+
+    return typer
+
+
+def _register() -> None:
+    for fn in _jit._KERNELS:
+        register_jitable(fn)
+    for py, impl in _jit._COMPILED_AS:
+        overload(py, strict=False)(_typer(impl))
+
+
+_register()
+
+# numba's cache sits in a directory keyed by the package version and a hash of the kernel sources
+# (fwmav._jit.cache_dir): the locator is chosen when a cached function is defined, so the setting is
+# only needed while this module defines them.
+_CACHE_DIR = _jit.cache_dir()
+_previous_cache_dir = numba.config.CACHE_DIR
+try:
+    os.makedirs(_CACHE_DIR, exist_ok=True)
+    numba.config.CACHE_DIR = str(_CACHE_DIR)
+    _CACHE = True
+except OSError:  # read-only home: compile every session
+    _CACHE = False
+
+ZERO6 = dyn.ZERO6
+N_CONST = 150  # body mass (1), body inertia (9), and per wing 7 blocks (63), hinge, com (6), mass (1)
+
+
+# --------------------------------------------------------------------------- packing (Python side)
+
+
+def pack_constants(c: dyn.Constants, batch: tuple[int, ...]) -> np.ndarray:
+    """Kernel constants as rows ``(1 or B, N_CONST)`` (one row if the vehicle has no batch axes)."""
+    comps: list[Any] = [c.body_mass, *c.body_inertia]
+    for w in (c.left, c.right):
+        for block in (w.G11, w.G12, w.G21, w.G22, w.G22_inv, w.K, w.G_art):
+            comps += block
+        comps += [*w.hinge, *w.com, w.mass]
+    arrays = [np.asarray(x, dtype=float) for x in comps]
+    if all(a.ndim == 0 for a in arrays):
+        return np.array([arrays], dtype=float).reshape(1, N_CONST)
+    full = np.stack(np.broadcast_arrays(*arrays), axis=-1)
+    return np.ascontiguousarray(np.broadcast_to(full, batch + (N_CONST,)).reshape(-1, N_CONST))
+
+
+#: Codes of the built-in coefficient sets and centre-of-pressure laws in :func:`pack_aero`.
+COEF_DICKINSON, COEF_SIN2 = 0.0, 1.0
+COP_WHITNEY_WOOD, COP_FIXED = 0.0, 1.0
+N_AERO = 16
+
+
+def compilable_aero(aero: Any) -> str | None:
+    """Why ``aero`` cannot run compiled (``None`` if it can)."""
+    if aero is None:
+        return None
+    if type(aero) is not qs.QuasiSteady:
+        return f"aerodynamic model {type(aero).__name__} is user code"
+    coef = aero._coef
+    if type(coef) not in (co.Dickinson1999, co.SinusoidalCoefficients):
+        return f"coefficient set {type(coef).__name__} is user code"
+    cop = aero.center_of_pressure
+    if callable(cop) and not isinstance(cop, str):
+        return "the centre-of-pressure law is a user callable"
+    if callable(aero.wind):
+        return "the wind is a user callable wind(t, x)"
+    return None
+
+
+def pack_aero(aero: Any, vehicle: Any) -> tuple[np.ndarray, np.ndarray]:
+    """The quasi-steady model as parameters ``(N_AERO,)`` and strip data ``(2, n, 4)``: ``s r, c, dr, x0``."""
+    p = np.zeros(N_AERO)
+    if aero is None:
+        return p, np.zeros((2, 1, 4))
+    g = aero._geometry(vehicle)
+    elem = np.stack([g["p"][..., 1], g["c"], g["dr"], np.broadcast_to(g["x0"], g["c"].shape)], axis=-1)
+    coef = aero._coef
+    p[0] = 1.0
+    p[1] = aero.air_density
+    if isinstance(coef, co.SinusoidalCoefficients):
+        p[2], p[3:6] = COEF_SIN2, (coef.lift_amplitude, coef.drag_mean, coef.drag_amplitude)
+    else:
+        p[2] = COEF_DICKINSON
+    cop = aero.center_of_pressure
+    if isinstance(cop, str):
+        p[6] = COP_WHITNEY_WOOD
+    else:
+        p[6], p[7] = COP_FIXED, float(cop)
+    p[8] = 1.0 if aero.rotational else 0.0
+    if aero.rotational_coefficient is not None:
+        p[9], p[10] = 1.0, aero.rotational_coefficient
+    if aero.rotational_damping is not None:
+        p[11], p[12] = 1.0, aero.rotational_damping
+    if aero.wind is not None:
+        p[13:16] = np.asarray(aero.wind, dtype=float)
+    return p, np.ascontiguousarray(elem, dtype=float)
+
+
+def pack_tableau(tab: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, bool]:
+    """``a, b, c, b_error`` (zeros if none) and whether the family is Crouch-Grossman."""
+    e = np.zeros_like(tab.b) if tab.b_error is None else tab.b_error
+    return (np.ascontiguousarray(tab.a), np.ascontiguousarray(tab.b), np.ascontiguousarray(tab.c),
+            np.ascontiguousarray(e), tab.family == "cg")
+
+
+# --------------------------------------------------------------------------- unpacking (compiled)
+
+
+@register_jitable
+def _c3(p: Any, o: int) -> tuple:
+    return (p[o], p[o + 1], p[o + 2])
+
+
+@register_jitable
+def _c9(p: Any, o: int) -> tuple:
+    return (p[o], p[o + 1], p[o + 2], p[o + 3], p[o + 4], p[o + 5], p[o + 6], p[o + 7], p[o + 8])
+
+
+@register_jitable
+def _wing(p: Any, o: int) -> dyn.WingRows:
+    return dyn.WingRows(_c9(p, o), _c9(p, o + 9), _c9(p, o + 18), _c9(p, o + 27), _c9(p, o + 36),
+                        _c9(p, o + 45), _c9(p, o + 54), _c3(p, o + 63), _c3(p, o + 66), p[o + 69])
+
+
+@register_jitable
+def _constants(p: Any) -> dyn.Constants:
+    return dyn.Constants(p[0], _c9(p, 1), _wing(p, 10), _wing(p, 80))
+
+
+@register_jitable
+def _put3(a: Any, o: int, x: tuple) -> None:
+    a[o], a[o + 1], a[o + 2] = x[0], x[1], x[2]
+
+
+# --------------------------------------------------------------------------- quasi-steady strip loop
+
+
+@register_jitable
+def _wing_loads(ap: Any, elem: Any, w: dyn.WingRows, Q: tuple, R: tuple, v: tuple, omega: tuple,
+                Omega: tuple) -> tuple[tuple, tuple]:
+    """One wing's quasi-steady force and hinge moment (wing frame), summed over its strips."""
+    u, w_torso = dyn.wing_twist(w.hinge, Q, v, omega)
+    ang = R_.add(w_torso, Omega)
+    wind = R_.mtv(Q, R_.mtv(R, (ap[13], ap[14], ap[15])))
+    rho = ap[1]
+    psi_dot = -ang[1]
+    Fx_sum = Fz_sum = mx = my = mz = 0.0
+    for j in range(elem.shape[0]):
+        sr, c, dr, x0 = elem[j, 0], elem[j, 1], elem[j, 2], elem[j, 3]
+        Ux = u[0] - sr * ang[2] - wind[0]
+        Uz = u[2] + sr * ang[0] - wind[2]
+        ax, az, Umag, alpha = qs.relative_flow(Ux, Uz)
+        sx = qs.leading_edge_sign(Ux)
+        if ap[2] == COEF_SIN2:
+            inv = 1.0 / max(Umag, qs._TINY)
+            CL, CD = co.sin2alpha_coefficients(ap[3], ap[4], ap[5], az * inv, ax * inv)
+        else:
+            CL, CD = co.dickinson1999_lift(alpha), co.dickinson1999_drag(alpha)
+        cop = qs.whitney_wood_cop(alpha) if ap[6] == COP_WHITNEY_WOOD else ap[7]
+        x_cp = qs.pressure_centre(x0, sx, cop, c)
+        q = (0.5 * rho) * (c * dr) * Umag
+        lift_x, lift_z, drag_x, drag_z = qs.translational_forces(q, CL, CD, Ux, Uz, sx)
+        Fx, Fz = lift_x + drag_x, lift_z + drag_z
+        if ap[8] != 0.0:
+            C_rot = ap[10] if ap[9] != 0.0 else math.pi * (0.75 - x0)
+            Fz += qs.rotational_force(rho, C_rot, c, dr, Umag, psi_dot, sx)
+        Fx_sum += Fx
+        Fz_sum += Fz
+        mx += sr * Fz
+        my -= x_cp * Fz
+        mz -= sr * Fx
+        if ap[11] != 0.0:
+            fn, couple = qs.rotational_damping(rho, ap[12], psi_dot, c, dr, x0)
+            Fz_sum += fn
+            mx += sr * fn
+            my += couple
+    return (Fx_sum, 0.0, Fz_sum), (mx, my, mz)
+
+
+@register_jitable
+def _quasi_steady(ap: Any, elem: Any, c: dyn.Constants, R: tuple, QL: tuple, QR: tuple, v: tuple,
+                  omega: tuple, OmL: tuple, OmR: tuple) -> tuple[tuple, tuple]:
+    """The quasi-steady generalized force: torso rows (6) and hinge moments (6), as ``generalized_force``."""
+    fL, mL = _wing_loads(ap, elem[0], c.left, QL, R, v, omega, OmL)
+    fR, mR = _wing_loads(ap, elem[1], c.right, QR, R, v, omega, OmR)
+    fbL, mbL = dyn.hinge_to_body(c.left, QL, fL, mL)
+    fbR, mbR = dyn.hinge_to_body(c.right, QR, fR, mR)
+    return R_.add(fbL, fbR) + R_.add(mbL, mbR), mL + mR
+
+
+# --------------------------------------------------------------------------- the vector field
+
+
+@register_jitable
+def _field(shape: bool, c: dyn.Constants, tau: Any, ap: Any, elem: Any, g: float, rot: Any, vec: Any,
+           kin: Any, rates: Any, dy: Any, wt: Any) -> None:
+    """The Lie system of one vehicle: ``rates (k, 3)``, ``dy (n,)`` at ``rot (k, 9)``, ``vec (n,)``.
+
+    Shape-driven (``shape``): ``kin`` holds ``Q_L, Q_R, Omega_L, Omega_R, Omega_dot_L, Omega_dot_R`` (30) at
+    this time and ``wt`` receives the actuator torques (6). Torque-driven: ``tau`` are the joint torques.
+    """
+    R = _c9(rot[0], 0)
+    v, omega = _c3(vec, 3), _c3(vec, 6)
+    if shape:
+        QL, QR, OmL, OmR = _c9(kin, 0), _c9(kin, 9), _c3(kin, 18), _c3(kin, 21)
+    else:
+        QL, QR, OmL, OmR = _c9(rot[1], 0), _c9(rot[2], 0), _c3(vec, 9), _c3(vec, 12)
+    Gamma = (R[6], R[7], R[8])
+    f0 = ZERO6
+    fw = (tau[0], tau[1], tau[2], tau[3], tau[4], tau[5])
+    if ap[0] != 0.0:
+        f0, fa = _quasi_steady(ap, elem, c, R, QL, QR, v, omega, OmL, OmR)
+        fw = (fw[0] + fa[0], fw[1] + fa[1], fw[2] + fa[2], fw[3] + fa[3], fw[4] + fa[4], fw[5] + fa[5])
+    _put3(dy, 0, R_.mv(R, v))
+    _put3(rates[0], 0, omega)
+    if shape:
+        out = dyn.shape_driven(c, QL, QR, v, omega, OmL, OmR, _c3(kin, 24), _c3(kin, 27), Gamma, g, f0, fw)
+        for j in range(6):
+            dy[3 + j] = out[j]
+            wt[j] = out[6 + j]
+    else:
+        acc = dyn.torque_driven(c, QL, QR, v, omega, OmL, OmR, Gamma, g, f0, fw)
+        for j in range(12):
+            dy[3 + j] = acc[j]
+        _put3(rates[1], 0, OmL)
+        _put3(rates[2], 0, OmR)
+
+
+# --------------------------------------------------------------------------- Lie-group steps
+
+
+@register_jitable
+def _exp_right(out: Any, rot: Any, sigma: Any, scale: float) -> None:
+    """``out_j = rot_j exp(hat(scale sigma_j))`` for each rotation row ``j``."""
+    for j in range(rot.shape[0]):
+        E = _exp_rows((scale * sigma[j, 0], scale * sigma[j, 1], scale * sigma[j, 2]))
+        M = R_.mm(_c9(rot[j], 0), E)
+        for e in range(9):
+            out[j, e] = M[e]
+
+
+@register_jitable
+def _stages(shape: bool, c: dyn.Constants, tau: Any, ap: Any, elem: Any, g: float, h: float, rot: Any,
+            vec: Any, A: Any, cg: bool, kin: Any, K: Any, L: Any, first: bool, rs: Any, ys: Any, sig: Any,
+            rates: Any, wt: Any) -> None:
+    """The stages of one step: ``K[i] (k, 3)`` algebra rates and ``L[i] (n,)`` vector rates.
+
+    RKMK: ``R_i = R exp(sigma_i)``, ``sigma_i = h sum_j a_ij K_j``, ``K_i = J_r^{-1}(sigma_i) f_i``.
+    Crouch-Grossman: ``R_i = R exp(h a_i1 K_1) ... exp(h a_i,i-1 K_i-1)``, ``K_i = f_i``.
+    ``first``: ``K[0]``, ``L[0]`` already hold the first stage (FSAL).
+    """
+    s = A.shape[0]
+    k = rot.shape[0]
+    for i in range(s):
+        if i == 0 and first:
+            continue
+        ys[:] = vec
+        rs[:] = rot
+        sig[:] = 0.0
+        for j in range(i):
+            a = A[i, j]
+            if a != 0.0:
+                ys += (h * a) * L[j]
+                if cg:
+                    _exp_right(rs, rs.copy(), K[j], h * a)
+                else:
+                    sig += (h * a) * K[j]
+        if not cg and i > 0:
+            _exp_right(rs, rot, sig, 1.0)
+        _field(shape, c, tau, ap, elem, g, rs, ys, kin[i], rates, L[i], wt)
+        if cg or i == 0:
+            K[i] = rates
+        else:
+            for r in range(k):
+                J = _jr_inv_rows((sig[r, 0], sig[r, 1], sig[r, 2]), (rates[r, 0], rates[r, 1], rates[r, 2]))
+                _put3(K[i, r], 0, J)
+
+
+@register_jitable
+def _advance(h: float, rot: Any, vec: Any, Bw: Any, cg: bool, K: Any, L: Any, new_rot: Any, new_vec: Any,
+             sig: Any) -> None:
+    """The new point ``R exp(h sum_j b_j K_j)`` (RKMK) or ``R prod_j exp(h b_j K_j)`` (CG), ``y + h sum b_j L_j``."""
+    new_vec[:] = vec
+    sig[:] = 0.0
+    if cg:
+        new_rot[:] = rot
+    for j in range(Bw.shape[0]):
+        b = Bw[j]
+        if b != 0.0:
+            new_vec += (h * b) * L[j]
+            if cg:
+                _exp_right(new_rot, new_rot.copy(), K[j], h * b)
+            else:
+                sig += (h * b) * K[j]
+    if not cg:
+        _exp_right(new_rot, rot, sig, 1.0)
+
+
+@register_jitable
+def _finite(rot: Any, vec: Any) -> bool:
+    return bool(np.all(np.isfinite(rot)) and np.all(np.isfinite(vec)))
+
+
+# --------------------------------------------------------------------------- fixed-step loop
+
+
+@njit(cache=_CACHE, parallel=True)
+def fixed_steps(shape: bool, P: Any, tau: Any, ap: Any, elem: Any, g: float, rot: Any, vec: Any, times: Any,
+                table: Any, rows: Any, end_rows: Any, save_row: Any, A: Any, Bw: Any, cg: bool, out_rot: Any,
+                out_vec: Any, out_wt: Any, failed: Any) -> None:
+    """Advance every vehicle ``len(times) - 1`` fixed steps (in place), saving where ``save_row[k] >= 0``.
+
+    ``table (m, 1 or B, 30)``: the prescribed wing motion (shape-driven) at the stage times;
+    ``rows[k, i]`` its row at stage ``i`` of step ``k`` and ``end_rows[k]`` at ``times[k + 1]``.
+    ``failed[b]``: the first step whose result is not finite (the vehicle then stops), else -1.
+    """
+    B = rot.shape[0]
+    s = A.shape[0]
+    n_steps = times.shape[0] - 1
+    for vehicle in prange(B):
+        b = np.int64(vehicle)  # (a prange index is unsigned: mixed with signed ints it would become a float)
+        c = _constants(P[b if P.shape[0] > 1 else 0])
+        tb = tau[b if tau.shape[0] > 1 else 0]
+        kb = b if table.shape[1] > 1 else 0
+        r0, y0 = rot[b].copy(), vec[b].copy()
+        k_rot, n_vec = r0.shape[0], y0.shape[0]
+        K = np.zeros((s, k_rot, 3))
+        L = np.zeros((s, n_vec))
+        kin = np.zeros((s, 30))
+        rs, ys, sig = np.empty_like(r0), np.empty_like(y0), np.zeros((k_rot, 3))
+        rates, wt = np.zeros((k_rot, 3)), np.zeros(6)
+        r1, y1 = np.empty_like(r0), np.empty_like(y0)
+        dy = np.zeros(n_vec)
+        for k in range(n_steps):
+            h = times[k + 1] - times[k]
+            if shape:
+                for i in range(s):
+                    kin[i] = table[rows[k, i], kb]
+            _stages(shape, c, tb, ap, elem, g, h, r0, y0, A, cg, kin, K, L, False, rs, ys, sig, rates, wt)
+            _advance(h, r0, y0, Bw, cg, K, L, r1, y1, sig)
+            if not _finite(r1, y1):
+                failed[b] = k
+                break
+            r0[:] = r1
+            y0[:] = y1
+            row = save_row[k]
+            if row >= 0:
+                out_rot[row, b] = r0
+                out_vec[row, b] = y0
+                if shape:
+                    _field(shape, c, tb, ap, elem, g, r0, y0, table[end_rows[k], kb], rates, dy, wt)
+                    out_wt[row, b] = wt
+        rot[b] = r0
+        vec[b] = y0
+
+
+@njit(cache=_CACHE, parallel=True)
+def evaluate(shape: bool, P: Any, tau: Any, ap: Any, elem: Any, g: float, rot: Any, vec: Any, kin: Any,
+             rates: Any, dy: Any, wt: Any) -> None:
+    """The vector field of every vehicle at one time: ``rates (B, k, 3)``, ``dy (B, n)``, ``wt (B, 6)``."""
+    for vehicle in prange(rot.shape[0]):
+        b = np.int64(vehicle)
+        c = _constants(P[b if P.shape[0] > 1 else 0])
+        _field(shape, c, tau[b if tau.shape[0] > 1 else 0], ap, elem, g, rot[b], vec[b],
+               kin[b if kin.shape[0] > 1 else 0], rates[b], dy[b], wt[b])
+
+
+# --------------------------------------------------------------------------- adaptive loop
+
+
+@register_jitable
+def _scale(atol: float, rtol: float, y_old: Any, y_new: Any) -> Any:
+    """``atol + rtol max(|y_old|, |y_new|)``; with ``atol = 0`` floored at ``rtol`` times the largest component."""
+    mag = np.maximum(np.abs(y_old), np.abs(y_new))
+    out = atol + rtol * mag
+    if atol == 0.0:
+        floor = max(rtol * np.max(mag) if mag.size else 0.0, 2.2250738585072014e-308)
+        out = np.maximum(out, floor)
+    return out
+
+
+@register_jitable
+def _norm(atol: float, rtol: float, rot_part: Any, vec_part: Any, scale: Any) -> float:
+    """RMS over the components of ``rot_part / (atol + rtol)`` and ``vec_part / scale``."""
+    r = rot_part / (atol + rtol)
+    v = vec_part / scale
+    return math.sqrt((np.sum(r * r) + np.sum(v * v)) / (rot_part.size + vec_part.size))
+
+
+@njit(cache=_CACHE)
+def adaptive_steps(P: Any, tau: Any, ap: Any, elem: Any, g: float, rot: Any, vec: Any, control: Any,
+                   A: Any, Bw: Any, Cw: Any, E: Any, order: int, fsal: bool, save_every: int, out_t: Any,
+                   out_rot: Any, out_vec: Any, K0: Any, L0: Any) -> int:
+    """Adaptive RKMK steps of a torque-driven batch sharing one step (the rules of ``AdaptiveLieSolver``).
+
+    ``control``: ``[t, t_bound, h, max_step, rtol, atol, nfev, n_accepted, n_rejected, status, started]``,
+    updated in place (``h <= 0`` with ``started = 0``: pick the first step). ``K0``, ``L0``: the first-stage
+    evaluation at the current point (FSAL), kept between calls. Runs until ``t_bound``, a full output buffer
+    (``out_t``) or a failure (``status``: 1 non-finite error estimate, 2 step-size underflow, 3 non-finite
+    state); returns the number of rows written.
+    """
+    B, k_rot, n_vec = rot.shape[0], rot.shape[1], vec.shape[1]
+    s = A.shape[0]
+    t, t_bound, h, max_step = control[0], control[1], control[2], control[3]
+    rtol, atol = control[4], control[5]
+    nfev, n_acc, n_rej = int(control[6]), int(control[7]), int(control[8])
+    kin = np.zeros((s, 30))
+    wt = np.zeros(6)
+    rates = np.zeros((k_rot, 3))
+    if control[10] == 0.0:
+        for b in range(B):
+            _field(False, _constants(P[b if P.shape[0] > 1 else 0]), tau[b if tau.shape[0] > 1 else 0], ap, elem, g, rot[b], vec[b], kin[0],
+                   rates, L0[b], wt)
+            K0[b] = rates
+        nfev += 1
+        if t_bound <= t:
+            h = 0.0
+        elif h <= 0.0:  # Hairer, Norsett & Wanner's (1993) starting step, as scipy
+            span = t_bound - t
+            d0 = d1 = 0.0
+            for b in range(B):
+                sc = _scale(atol, rtol, vec[b], vec[b] + 1e-3 * span * L0[b]) if atol == 0.0 else \
+                    _scale(atol, rtol, vec[b], vec[b])
+                d0 = max(d0, _norm(atol, rtol, np.zeros_like(K0[b]), vec[b], sc))
+                d1 = max(d1, _norm(atol, rtol, K0[b], L0[b], sc))
+            h0 = 1e-6 if d0 < 1e-5 or d1 < 1e-5 else 0.01 * d0 / d1
+            h0 = min(h0, span, max_step)
+            d2 = 0.0
+            r1, y1, dy1 = np.empty((k_rot, 9)), np.empty(n_vec), np.empty(n_vec)
+            for b in range(B):
+                sc = _scale(atol, rtol, vec[b], vec[b] + 1e-3 * span * L0[b]) if atol == 0.0 else \
+                    _scale(atol, rtol, vec[b], vec[b])
+                _exp_right(r1, rot[b], K0[b], h0)
+                y1[:] = vec[b] + h0 * L0[b]
+                _field(False, _constants(P[b if P.shape[0] > 1 else 0]), tau[b if tau.shape[0] > 1 else 0], ap, elem, g, r1, y1, kin[0], rates,
+                       dy1, wt)
+                d2 = max(d2, _norm(atol, rtol, rates - K0[b], dy1 - L0[b], sc) / h0)
+            nfev += 1
+            h1 = max(1e-6, h0 * 1e-3) if max(d1, d2) <= 1e-15 else (0.01 / max(d1, d2)) ** (1.0 / order)
+            h = min(100 * h0, h1, span, max_step)
+        control[10] = 1.0
+    K = np.zeros((B, s, k_rot, 3))
+    L = np.zeros((B, s, n_vec))
+    rs, ys, sig = np.empty((k_rot, 9)), np.empty(n_vec), np.zeros((k_rot, 3))
+    new_rot, new_vec = np.empty_like(rot), np.empty_like(vec)
+    err_r, err_v = np.zeros((k_rot, 3)), np.zeros(n_vec)
+    last = np.zeros((B, k_rot, 3))  # raw rates of the last stage, for FSAL
+    exponent = -1.0 / order
+    written = 0
+    status = 0
+    while t < t_bound and written < out_t.shape[0]:
+        h = min(h, max_step)
+        rejected = False
+        while True:
+            if h < 10 * np.spacing(t) * max(1.0, abs(t)):
+                status = 2
+                break
+            if t + h > t_bound or t_bound - (t + h) < 1e-12 * h:
+                h = t_bound - t
+            err = 0.0
+            for b in range(B):
+                tb = tau[b if tau.shape[0] > 1 else 0]
+                K[b, 0] = K0[b]
+                L[b, 0] = L0[b]
+                _stages(False, _constants(P[b if P.shape[0] > 1 else 0]), tb, ap, elem, g, h, rot[b], vec[b], A, False, kin, K[b], L[b], True,
+                        rs, ys, sig, rates, wt)
+                last[b] = rates
+                _advance(h, rot[b], vec[b], Bw, False, K[b], L[b], new_rot[b], new_vec[b], sig)
+                err_r[:] = 0.0
+                err_v[:] = 0.0
+                for j in range(s):
+                    if E[j] != 0.0:
+                        err_r += (h * E[j]) * K[b, j]
+                        err_v += (h * E[j]) * L[b, j]
+                err = max(err, _norm(atol, rtol, err_r, err_v, _scale(atol, rtol, vec[b], new_vec[b])))
+            nfev += s - 1
+            if not math.isfinite(err):
+                status = 1
+                break
+            if err <= 1.0:
+                break
+            rejected = True
+            n_rej += 1
+            h *= max(0.2, 0.9 * err**exponent)
+        if status != 0:
+            break
+        if not (np.all(np.isfinite(new_rot)) and np.all(np.isfinite(new_vec))):
+            status = 3
+            break
+        rot[:] = new_rot
+        vec[:] = new_vec
+        t = t + h if t_bound - (t + h) > 1e-12 * h else t_bound
+        n_acc += 1
+        for b in range(B):
+            if fsal:
+                K0[b] = last[b]  # the last stage is evaluated at the new point
+                L0[b] = L[b, s - 1]
+            else:
+                _field(False, _constants(P[b if P.shape[0] > 1 else 0]), tau[b if tau.shape[0] > 1 else 0], ap, elem, g, rot[b], vec[b], kin[0],
+                       rates, L0[b], wt)
+                K0[b] = rates
+        if not fsal:
+            nfev += 1
+        factor = 10.0 if err == 0 else min(10.0, 0.9 * err**exponent)
+        if rejected:
+            factor = min(1.0, factor)
+        h = h * factor
+        if n_acc % save_every == 0 or t >= t_bound:
+            out_t[written] = t
+            out_rot[written] = rot
+            out_vec[written] = vec
+            written += 1
+    control[0], control[2] = t, h
+    control[6], control[7], control[8], control[9] = nfev, n_acc, n_rej, status
+    return written
+
+
+numba.config.CACHE_DIR = _previous_cache_dir
