@@ -83,7 +83,11 @@ def test_fault_keeps_every_good_step(method, case, mode):
     assert len(tr) == K + 1 and tr.t[-1] == pytest.approx(K * dt)
     clean = fw.simulate(pre.vehicle, s0, K * dt, dt, method=method, **good)
     for f in ("R", "x", "v", "omega", "Q", "Omega"):
-        np.testing.assert_array_equal(getattr(tr.states, f), getattr(clean.states, f))
+        a, b = getattr(tr.states, f), getattr(clean.states, f)
+        if tr.path == clean.path:  # the same arithmetic: bit for bit
+            np.testing.assert_array_equal(a, b)
+        else:  # the faulty callable sent the run to the NumPy path, the clean one compiled: rounding apart
+            np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-14 * (np.abs(b).max() + 1e-300))
     assert np.all(np.isfinite(tr.wing_torques))
     # on_failure="return" hands back the same partial result without raising
     back = fw.simulate(pre.vehicle, s0, 20 * dt, dt, method=method, on_failure="return", **bad)

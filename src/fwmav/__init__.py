@@ -7,6 +7,7 @@ integrators, and pluggable aerodynamics.
 """
 
 from . import aero, analysis, dynamics, integrators, kinematics, lie, presets, report
+from ._jit import config, info
 from .dynamics import (
     accelerations,
     energy,
@@ -49,5 +50,7 @@ __all__ = [
     "presets",
     "report",
     "analysis",
+    "config",
+    "info",
     "__version__",
 ]

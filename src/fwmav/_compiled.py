@@ -287,19 +287,19 @@ def _exp_right(out: Any, rot: Any, sigma: Any, scale: float) -> None:
 
 @register_jitable
 def _stages(shape: bool, c: dyn.Constants, tau: Any, ap: Any, elem: Any, g: float, h: float, rot: Any,
-            vec: Any, A: Any, cg: bool, kin: Any, K: Any, L: Any, first: bool, rs: Any, ys: Any, sig: Any,
-            rates: Any, wt: Any) -> None:
-    """The stages of one step: ``K[i] (k, 3)`` algebra rates and ``L[i] (n,)`` vector rates.
+            vec: Any, A: Any, cg: bool, kin: Any, K: Any, L: Any, first: int, upto: int, rs: Any, ys: Any,
+            sig: Any, rates: Any, wt: Any, wt0: Any) -> None:
+    """Stages ``first .. upto - 1`` of one step: ``K[i] (k, 3)`` algebra rates and ``L[i] (n,)`` vector rates.
 
     RKMK: ``R_i = R exp(sigma_i)``, ``sigma_i = h sum_j a_ij K_j``, ``K_i = J_r^{-1}(sigma_i) f_i``.
     Crouch-Grossman: ``R_i = R exp(h a_i1 K_1) ... exp(h a_i,i-1 K_i-1)``, ``K_i = f_i``.
-    ``first``: ``K[0]``, ``L[0]`` already hold the first stage (FSAL).
+    ``first = 1``: ``K[0]``, ``L[0]`` already hold the first stage (FSAL). ``upto = 1`` evaluates the
+    vector field once, at ``(rot, vec)``. ``wt0``: the actuator torques of stage 0 (shape-driven), ``rates``
+    the raw rates of the last stage evaluated. (The only call of the vector field in this module: each
+    call site would compile the whole kernel once more.)
     """
-    s = A.shape[0]
     k = rot.shape[0]
-    for i in range(s):
-        if i == 0 and first:
-            continue
+    for i in range(first, upto):
         ys[:] = vec
         rs[:] = rot
         sig[:] = 0.0
@@ -314,6 +314,8 @@ def _stages(shape: bool, c: dyn.Constants, tau: Any, ap: Any, elem: Any, g: floa
         if not cg and i > 0:
             _exp_right(rs, rot, sig, 1.0)
         _field(shape, c, tau, ap, elem, g, rs, ys, kin[i], rates, L[i], wt)
+        if i == 0:
+            wt0[:] = wt
         if cg or i == 0:
             K[i] = rates
         else:
@@ -350,6 +352,52 @@ def _finite(rot: Any, vec: Any) -> bool:
 # --------------------------------------------------------------------------- fixed-step loop
 
 
+@njit(cache=_CACHE)
+def _fixed_vehicle(shape: bool, c: dyn.Constants, tb: Any, ap: Any, elem: Any, g: float, r0: Any, y0: Any,
+                   times: Any, table: Any, kb: int, rows: Any, end_rows: Any, save_row: Any, A: Any, Bw: Any,
+                   cg: bool, out_rot: Any, out_vec: Any, out_wt: Any) -> int:
+    """One vehicle's fixed steps (in place); the first step whose result is not finite, else -1."""
+    s = A.shape[0]
+    k_rot, n_vec = r0.shape[0], y0.shape[0]
+    K = np.zeros((s, k_rot, 3))
+    L = np.zeros((s, n_vec))
+    kin = np.zeros((s, 30))
+    rs, ys, sig = np.empty_like(r0), np.empty_like(y0), np.zeros((k_rot, 3))
+    rates, wt = np.zeros((k_rot, 3)), np.zeros(6)
+    r1, y1 = np.empty_like(r0), np.empty_like(y0)
+    wt0 = np.zeros(6)
+    s = A.shape[0]
+    pending = -1  # a saved row still waiting for its actuator torques (stage 0 of the next step)
+    n = times.shape[0] - 1
+    for k in range(n + 1):
+        if k < n:
+            h = times[k + 1] - times[k]
+            if shape:
+                for i in range(s):
+                    kin[i] = table[rows[k, i], kb]
+            _stages(shape, c, tb, ap, elem, g, h, r0, y0, A, cg, kin, K, L, 0, s, rs, ys, sig, rates, wt, wt0)
+        elif pending >= 0:  # the chunk's last saved point: evaluate there once
+            kin[0] = table[end_rows[n - 1], kb]
+            _stages(shape, c, tb, ap, elem, g, 0.0, r0, y0, A, cg, kin, K, L, 0, 1, rs, ys, sig, rates, wt, wt0)
+        if pending >= 0:
+            out_wt[pending] = wt0
+            pending = -1
+        if k == n:
+            break
+        _advance(h, r0, y0, Bw, cg, K, L, r1, y1, sig)
+        if not _finite(r1, y1):
+            return k
+        r0[:] = r1
+        y0[:] = y1
+        row = save_row[k]
+        if row >= 0:
+            out_rot[row] = r0
+            out_vec[row] = y0
+            if shape:
+                pending = row
+    return -1
+
+
 @njit(cache=_CACHE, parallel=True)
 def fixed_steps(shape: bool, P: Any, tau: Any, ap: Any, elem: Any, g: float, rot: Any, vec: Any, times: Any,
                 table: Any, rows: Any, end_rows: Any, save_row: Any, A: Any, Bw: Any, cg: bool, out_rot: Any,
@@ -360,55 +408,31 @@ def fixed_steps(shape: bool, P: Any, tau: Any, ap: Any, elem: Any, g: float, rot
     ``rows[k, i]`` its row at stage ``i`` of step ``k`` and ``end_rows[k]`` at ``times[k + 1]``.
     ``failed[b]``: the first step whose result is not finite (the vehicle then stops), else -1.
     """
-    B = rot.shape[0]
-    s = A.shape[0]
-    n_steps = times.shape[0] - 1
-    for vehicle in prange(B):
+    for vehicle in prange(rot.shape[0]):
         b = np.int64(vehicle)  # (a prange index is unsigned: mixed with signed ints it would become a float)
         c = _constants(P[b if P.shape[0] > 1 else 0])
-        tb = tau[b if tau.shape[0] > 1 else 0]
-        kb = b if table.shape[1] > 1 else 0
         r0, y0 = rot[b].copy(), vec[b].copy()
-        k_rot, n_vec = r0.shape[0], y0.shape[0]
-        K = np.zeros((s, k_rot, 3))
-        L = np.zeros((s, n_vec))
-        kin = np.zeros((s, 30))
-        rs, ys, sig = np.empty_like(r0), np.empty_like(y0), np.zeros((k_rot, 3))
-        rates, wt = np.zeros((k_rot, 3)), np.zeros(6)
-        r1, y1 = np.empty_like(r0), np.empty_like(y0)
-        dy = np.zeros(n_vec)
-        for k in range(n_steps):
-            h = times[k + 1] - times[k]
-            if shape:
-                for i in range(s):
-                    kin[i] = table[rows[k, i], kb]
-            _stages(shape, c, tb, ap, elem, g, h, r0, y0, A, cg, kin, K, L, False, rs, ys, sig, rates, wt)
-            _advance(h, r0, y0, Bw, cg, K, L, r1, y1, sig)
-            if not _finite(r1, y1):
-                failed[b] = k
-                break
-            r0[:] = r1
-            y0[:] = y1
-            row = save_row[k]
-            if row >= 0:
-                out_rot[row, b] = r0
-                out_vec[row, b] = y0
-                if shape:
-                    _field(shape, c, tb, ap, elem, g, r0, y0, table[end_rows[k], kb], rates, dy, wt)
-                    out_wt[row, b] = wt
+        failed[b] = _fixed_vehicle(shape, c, tau[b if tau.shape[0] > 1 else 0], ap, elem, g, r0, y0, times, table,
+                                   b if table.shape[1] > 1 else 0, rows, end_rows, save_row, A, Bw, cg,
+                                   out_rot[:, b], out_vec[:, b], out_wt[:, b])
         rot[b] = r0
         vec[b] = y0
 
 
-@njit(cache=_CACHE, parallel=True)
+@njit(cache=_CACHE)
 def evaluate(shape: bool, P: Any, tau: Any, ap: Any, elem: Any, g: float, rot: Any, vec: Any, kin: Any,
              rates: Any, dy: Any, wt: Any) -> None:
     """The vector field of every vehicle at one time: ``rates (B, k, 3)``, ``dy (B, n)``, ``wt (B, 6)``."""
-    for vehicle in prange(rot.shape[0]):
-        b = np.int64(vehicle)
-        c = _constants(P[b if P.shape[0] > 1 else 0])
-        _field(shape, c, tau[b if tau.shape[0] > 1 else 0], ap, elem, g, rot[b], vec[b],
-               kin[b if kin.shape[0] > 1 else 0], rates[b], dy[b], wt[b])
+    A = np.zeros((1, 1))
+    k_rot, n_vec = rot.shape[1], vec.shape[1]
+    K, L, k1 = np.zeros((1, k_rot, 3)), np.zeros((1, n_vec)), np.zeros((1, 30))
+    rs, ys, sig, r, w = np.empty((k_rot, 9)), np.empty(n_vec), np.zeros((k_rot, 3)), np.zeros((k_rot, 3)), np.zeros(6)
+    for b in range(rot.shape[0]):
+        k1[0] = kin[b if kin.shape[0] > 1 else 0]
+        _stages(shape, _constants(P[b if P.shape[0] > 1 else 0]), tau[b if tau.shape[0] > 1 else 0], ap, elem, g,
+                0.0, rot[b].copy(), vec[b].copy(), A, False, k1, K, L, 0, 1, rs, ys, sig, r, w, wt[b])
+        rates[b] = K[0]
+        dy[b] = L[0]
 
 
 # --------------------------------------------------------------------------- adaptive loop
@@ -451,13 +475,17 @@ def adaptive_steps(P: Any, tau: Any, ap: Any, elem: Any, g: float, rot: Any, vec
     rtol, atol = control[4], control[5]
     nfev, n_acc, n_rej = int(control[6]), int(control[7]), int(control[8])
     kin = np.zeros((s, 30))
-    wt = np.zeros(6)
+    wt, wt0 = np.zeros(6), np.zeros(6)
     rates = np.zeros((k_rot, 3))
+    K = np.zeros((B, s, k_rot, 3))
+    L = np.zeros((B, s, n_vec))
+    rs, ys, sig = np.empty((k_rot, 9)), np.empty(n_vec), np.zeros((k_rot, 3))
     if control[10] == 0.0:
         for b in range(B):
-            _field(False, _constants(P[b if P.shape[0] > 1 else 0]), tau[b if tau.shape[0] > 1 else 0], ap, elem, g, rot[b], vec[b], kin[0],
-                   rates, L0[b], wt)
-            K0[b] = rates
+            _stages(False, _constants(P[b if P.shape[0] > 1 else 0]), tau[b if tau.shape[0] > 1 else 0], ap, elem,
+                    g, 0.0, rot[b], vec[b], A, False, kin, K[b], L[b], 0, 1, rs, ys, sig, rates, wt, wt0)
+            K0[b] = K[b, 0]
+            L0[b] = L[b, 0]
         nfev += 1
         if t_bound <= t:
             h = 0.0
@@ -472,22 +500,19 @@ def adaptive_steps(P: Any, tau: Any, ap: Any, elem: Any, g: float, rot: Any, vec
             h0 = 1e-6 if d0 < 1e-5 or d1 < 1e-5 else 0.01 * d0 / d1
             h0 = min(h0, span, max_step)
             d2 = 0.0
-            r1, y1, dy1 = np.empty((k_rot, 9)), np.empty(n_vec), np.empty(n_vec)
+            r1, y1 = np.empty((k_rot, 9)), np.empty(n_vec)
             for b in range(B):
                 sc = _scale(atol, rtol, vec[b], vec[b] + 1e-3 * span * L0[b]) if atol == 0.0 else \
                     _scale(atol, rtol, vec[b], vec[b])
                 _exp_right(r1, rot[b], K0[b], h0)
                 y1[:] = vec[b] + h0 * L0[b]
-                _field(False, _constants(P[b if P.shape[0] > 1 else 0]), tau[b if tau.shape[0] > 1 else 0], ap, elem, g, r1, y1, kin[0], rates,
-                       dy1, wt)
-                d2 = max(d2, _norm(atol, rtol, rates - K0[b], dy1 - L0[b], sc) / h0)
+                _stages(False, _constants(P[b if P.shape[0] > 1 else 0]), tau[b if tau.shape[0] > 1 else 0], ap,
+                        elem, g, 0.0, r1, y1, A, False, kin, K[b], L[b], 0, 1, rs, ys, sig, rates, wt, wt0)
+                d2 = max(d2, _norm(atol, rtol, K[b, 0] - K0[b], L[b, 0] - L0[b], sc) / h0)
             nfev += 1
             h1 = max(1e-6, h0 * 1e-3) if max(d1, d2) <= 1e-15 else (0.01 / max(d1, d2)) ** (1.0 / order)
             h = min(100 * h0, h1, span, max_step)
         control[10] = 1.0
-    K = np.zeros((B, s, k_rot, 3))
-    L = np.zeros((B, s, n_vec))
-    rs, ys, sig = np.empty((k_rot, 9)), np.empty(n_vec), np.zeros((k_rot, 3))
     new_rot, new_vec = np.empty_like(rot), np.empty_like(vec)
     err_r, err_v = np.zeros((k_rot, 3)), np.zeros(n_vec)
     last = np.zeros((B, k_rot, 3))  # raw rates of the last stage, for FSAL
@@ -508,8 +533,8 @@ def adaptive_steps(P: Any, tau: Any, ap: Any, elem: Any, g: float, rot: Any, vec
                 tb = tau[b if tau.shape[0] > 1 else 0]
                 K[b, 0] = K0[b]
                 L[b, 0] = L0[b]
-                _stages(False, _constants(P[b if P.shape[0] > 1 else 0]), tb, ap, elem, g, h, rot[b], vec[b], A, False, kin, K[b], L[b], True,
-                        rs, ys, sig, rates, wt)
+                _stages(False, _constants(P[b if P.shape[0] > 1 else 0]), tb, ap, elem, g, h, rot[b], vec[b], A,
+                        False, kin, K[b], L[b], 1, s, rs, ys, sig, rates, wt, wt0)
                 last[b] = rates
                 _advance(h, rot[b], vec[b], Bw, False, K[b], L[b], new_rot[b], new_vec[b], sig)
                 err_r[:] = 0.0
@@ -542,9 +567,10 @@ def adaptive_steps(P: Any, tau: Any, ap: Any, elem: Any, g: float, rot: Any, vec
                 K0[b] = last[b]  # the last stage is evaluated at the new point
                 L0[b] = L[b, s - 1]
             else:
-                _field(False, _constants(P[b if P.shape[0] > 1 else 0]), tau[b if tau.shape[0] > 1 else 0], ap, elem, g, rot[b], vec[b], kin[0],
-                       rates, L0[b], wt)
-                K0[b] = rates
+                _stages(False, _constants(P[b if P.shape[0] > 1 else 0]), tau[b if tau.shape[0] > 1 else 0], ap,
+                        elem, g, 0.0, rot[b], vec[b], A, False, kin, K[b], L[b], 0, 1, rs, ys, sig, rates, wt, wt0)
+                K0[b] = K[b, 0]
+                L0[b] = L[b, 0]
         if not fsal:
             nfev += 1
         factor = 10.0 if err == 0 else min(10.0, 0.9 * err**exponent)

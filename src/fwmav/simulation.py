@@ -609,7 +609,10 @@ def simulate(vehicle: Vehicle, state0: State, duration: float, dt: float, *,
             rots, y, n_done, planned = _accelerated.run_fixed(backend, prob, tab, rots, y, dt, duration, n_steps,
                                                               save_every, saved, feedback, beat_steps)
             if n_done < n_steps:  # a failure ahead: the NumPy loop reproduces and reports it
-                reason = f"compiled up to step {n_done}, then the NumPy path"
+                reason = (f"compiled up to step {n_done}, then the NumPy path (a failure or a callable that "
+                          "could not be tabulated ahead)")
+                if n_done == 0:
+                    backend = None
         with np.errstate(all="ignore"):
             for k in range(n_done, n_steps):
                 t_k = time_of(k)
@@ -747,6 +750,10 @@ def _simulate_adaptive(prob: _Problem, state0: State, duration: float, max_step:
         g_old = [event_value(j, e, 0.0, state_of(0.0, rots, y)) for j, e in enumerate(evs)]
     except CallableError as exc:
         raise ValueError(f"{exc.args[0]} at t = 0") from (exc.__cause__ or exc)
+    backend, reason = _accelerated.plan(prob, adaptive=True, t_eval=te, events=evs)
+    if backend is not None:
+        return _adaptive_compiled(backend, prob, tab, rots, y, duration, max_step, rtol, atol, first_step,
+                                  save_every, on_failure)
     with np.errstate(all="ignore"):  # the starting-step heuristic may overflow for extreme tolerances
         solver = AdaptiveLieSolver(prob, 0.0, rots, y, duration, tab, rtol, atol, max_step, first_step)
 
@@ -757,7 +764,7 @@ def _simulate_adaptive(prob: _Problem, state0: State, duration: float, max_step:
             aero=prob.aero, mode="shape" if prob.shape_mode else "torque", method=tab.name, status=status,
             message=message, nfev=solver.nfev, t_events=[np.asarray(v) for v in t_events] if evs else None,
             i_events=[np.asarray(v, dtype=int) for v in i_events] if evs else None,
-            n_steps=solver.n_accepted, n_rejected=solver.n_rejected,
+            n_steps=solver.n_accepted, n_rejected=solver.n_rejected, path_reason=reason,
         )
 
     if te is None or (te.size and te[0] == 0.0):
@@ -813,6 +820,48 @@ def _simulate_adaptive(prob: _Problem, state0: State, duration: float, max_step:
             status, message = -1, f"interrupted by {type(exc).__name__} after {solver.n_accepted} steps"
             exc.fwmav_trajectory = build()  # type: ignore[union-attr]
         raise
+    return build()
+
+
+#: Why the compiled adaptive loop stopped, by its status code.
+_ADAPTIVE_FAILURES = {1: "non-finite error estimate",
+                      2: "Required step size is less than spacing between numbers (step size underflow)",
+                      3: "the state became non-finite"}
+
+
+def _adaptive_compiled(backend: Any, prob: _Problem, tab: Tableau, rots: NDArray, y: NDArray, duration: float,
+                       max_step: float, rtol: float, atol: float, first_step: float | None, save_every: int,
+                       on_failure: str) -> Trajectory:
+    """The adaptive run on the compiled path (torque-driven, constant torques, no t_eval or events)."""
+    saved = _Saved(prob)
+    saved.keep(0.0, rots, y)
+    res = None
+    status, message = 0, "The solver successfully reached the end of the integration interval."
+
+    def build() -> Trajectory:
+        t, states, tau = saved.result()
+        return Trajectory(
+            t=t, states=states, wing_torques=tau, vehicle=prob.vehicle, gravity=prob.g, aero=prob.aero,
+            mode="torque", method=tab.name, status=status, message=message, nfev=res.nfev if res else 1,
+            n_steps=res.n_accepted if res else 0, n_rejected=res.n_rejected if res else 0, path="compiled")
+
+    try:
+        res = _accelerated.run_adaptive(backend, prob, tab, rots, y, duration, max_step, rtol, atol, first_step,
+                                        save_every, saved)
+    except PASS_THROUGH as exc:
+        status, message = -1, f"interrupted by {type(exc).__name__}"
+        exc.fwmav_trajectory = build()  # type: ignore[union-attr]
+        raise
+    if res.status:
+        if saved.t[-1] != res.t:
+            saved.keep(res.t, res.rotations, res.vectors)
+        status = -1
+        message = (f"adaptive simulation failed after t = {res.t:.6g} s ({res.n_accepted} steps): "
+                   f"{_ADAPTIVE_FAILURES[res.status]}; the trajectory up to t = {res.t:.6g} s is kept in .trajectory")
+        traj = build()
+        if on_failure == "return":
+            return traj
+        raise SimulationError(message, traj, source=None, step=res.n_accepted + 1, t=res.t)
     return build()
 
 
