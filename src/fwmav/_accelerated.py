@@ -29,7 +29,6 @@ import numpy as np
 from numpy.typing import NDArray
 
 from . import _jit
-from . import dynamics as dyn
 
 #: Memory a chunk's saved states and tabulated wing motion may take (bytes).
 CHUNK_BYTES = 32 * 2**20
@@ -100,7 +99,7 @@ def _tabulate(prob: Any, times: NDArray) -> NDArray:
 
     Raises ``fwmav.simulation.CallableError`` (bad output) or any exception of the callable.
     """
-    from .simulation import CallableError, _check_kinematics, _user
+    from .simulation import CallableError, _user
 
     kin = prob.kin
     batch = prob.batch
@@ -123,7 +122,7 @@ def _tabulate(prob: Any, times: NDArray) -> NDArray:
         if err > 1e-9 or (Q.size and float(np.linalg.det(Q).min()) < 0.0):
             raise CallableError("kinematics", f"returned a Q that is not a rotation (max |Q^T Q - I| = {err:.3e})")
     else:
-        outs = [_check_kinematics(_user("kinematics", kin, float(t)), batch) for t in times]
+        outs = [prob.kinematics(float(t)) for t in times]  # checked, and cached like the NumPy path
         shapes = {o[0].shape for o in outs}
         target = (2, 3, 3) if shapes == {(2, 3, 3)} else batch + (2, 3, 3)
         Q = np.stack([np.broadcast_to(o[0], target) for o in outs])

@@ -340,13 +340,21 @@ class _Problem:
         R, x, v, om = r[..., 0, :, :], vec[..., 0:3], vec[..., 3:6], vec[..., 6:9]
         if self.shape_mode:
             tau = np.concatenate([np.moveaxis(e[0].reshape((len(e[0]), 2, 3) + b), (1, 2), (-2, -1)) for e in extra])
-            Q = np.concatenate([np.broadcast_to(e[1], (len(e[1]),) + b + (2, 3, 3)) for e in extra])
-            Om = np.concatenate([np.broadcast_to(e[2], (len(e[2]),) + b + (2, 3)) for e in extra])
+            Q = np.concatenate([_broadcast_block(e[1], b, (2, 3, 3)) for e in extra])
+            Om = np.concatenate([_broadcast_block(e[2], b, (2, 3)) for e in extra])
         else:
             Q, Om = r[..., 1:, :, :], vec[..., 9:15].reshape((n,) + b + (2, 3))
             tau = np.concatenate(extra) if callable(self.torques) else np.broadcast_to(
                 self.torque_at(0.0, None), (n,) + b + (2, 3)).copy()
         return State._unchecked(*(np.ascontiguousarray(a) for a in (R, x, Q, v, om, Om))), tau
+
+
+def _broadcast_block(a: NDArray, batch: tuple[int, ...], tail: tuple[int, ...]) -> NDArray:
+    """A block ``(m, [*batch,] *tail)`` broadcast to ``(m, *batch, *tail)``."""
+    a = np.asarray(a)
+    if a.ndim == 1 + len(tail):
+        a = a.reshape((a.shape[0],) + (1,) * len(batch) + tail)
+    return np.broadcast_to(a, (a.shape[0],) + batch + tail)
 
 
 def _as_block(e: Any) -> Any:
