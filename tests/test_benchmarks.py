@@ -78,3 +78,16 @@ def test_long_smoke():
     out = bench("bench_long").main(["--smoke"])
     assert out["orthogonality"] < 1e-12
     assert out["peak_MiB"] < out["peak_MiB_small"] + 20.0  # memory does not grow with the step count
+
+
+def test_compiled_smoke(capsys):
+    pytest.importorskip("numba")
+    out = bench("bench_compiled").main(["--smoke"])
+    if not out:  # FWMAV_JIT=0: the script says why and measures nothing
+        assert "compiled path unavailable" in capsys.readouterr().out
+        return
+    cases = [r["case"] for r in out["single"]]
+    assert any("[compiled]" in c for c in cases) and any("[numpy]" in c for c in cases)
+    assert all(r["min_us"] > 0 for r in out["single"] + out["batched"] + out["batched_aero"])
+    assert all(r.get("path", "compiled") == "compiled" for r in out["adaptive"])
+    assert all(r["error"] < 1e-4 for r in out["adaptive"])

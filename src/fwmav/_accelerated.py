@@ -71,7 +71,8 @@ class _Packed:
         self.P = be.pack_constants(prob.consts, prob.batch)
         tau = np.zeros((1, 6)) if prob.torques is None else np.broadcast_to(
             np.asarray(prob.torques, dtype=float), prob.batch + (2, 3)).reshape(-1, 6)
-        self.tau = np.ascontiguousarray(tau)
+        self.tau = np.array(tau, dtype=float, order="C")  # (writable copies: one compiled signature)
+        self.P = np.array(self.P, dtype=float, order="C")
         self.ap, self.elem = be.pack_aero(prob.aero, prob.vehicle)
         self.A, self.b, self.c, self.e, self.cg = be.pack_tableau(tab)
 
@@ -149,6 +150,7 @@ def run_fixed(be: Any, prob: Any, tab: Any, rots: NDArray, y: NDArray, dt: float
     rot, vec = _to_rows(prob, rots, y)
     B, k_rot, n_vec = rot.shape[0], rot.shape[1], vec.shape[1]
     s = tab.stages
+    steps_of = be.fixed_steps_parallel if B > 1 and be.threads() > 1 else be.fixed_steps
 
     def times_of(k: int) -> float:  # as the NumPy loop's step times
         return min(k * dt, duration)
@@ -195,7 +197,7 @@ def run_fixed(be: Any, prob: Any, tab: Any, rots: NDArray, y: NDArray, dt: float
         out_wt = np.empty((m, B, 6))
         failed = np.full(B, -1, dtype=np.int64)
         start_rot, start_vec = rot.copy(), vec.copy()
-        be.fixed_steps(prob.shape_mode, pk.P, pk.tau, pk.ap, pk.elem, prob.g, rot, vec, times, table, rows,
+        steps_of(prob.shape_mode, pk.P, pk.tau, pk.ap, pk.elem, prob.g, rot, vec, times, table, rows,
                        end_rows, save_row, pk.A, pk.b, pk.cg, out_rot, out_vec, out_wt, failed)
         if (failed >= 0).any():  # redo up to the first failing step; the NumPy loop takes it from there
             k_fail = int(failed[failed >= 0].min())
@@ -203,7 +205,7 @@ def run_fixed(be: Any, prob: Any, tab: Any, rots: NDArray, y: NDArray, dt: float
             if k_fail:
                 keep = save_row[:k_fail]
                 m = int((keep >= 0).sum())
-                be.fixed_steps(prob.shape_mode, pk.P, pk.tau, pk.ap, pk.elem, prob.g, rot, vec, times[:k_fail + 1],
+                steps_of(prob.shape_mode, pk.P, pk.tau, pk.ap, pk.elem, prob.g, rot, vec, times[:k_fail + 1],
                                table, rows, end_rows, save_row, pk.A, pk.b, pk.cg, out_rot, out_vec, out_wt, failed)
                 _save(prob, saved, times[1:k_fail + 1][keep >= 0], out_rot[:m], out_vec[:m], out_wt[:m], table,
                       end_rows[:k_fail][keep >= 0])
@@ -266,8 +268,8 @@ def run_adaptive(be: Any, prob: Any, tab: Any, rots: NDArray, y: NDArray, durati
         out_rot = np.empty((ADAPTIVE_ROWS, B, k_rot, 9))
         out_vec = np.empty((ADAPTIVE_ROWS, B, n_vec))
         with np.errstate(all="ignore"):
-            m = be.adaptive_steps(pk.P, pk.tau, pk.ap, pk.elem, prob.g, rot, vec, control, pk.A, pk.b, pk.c,
-                                  pk.e, tab.order, tab.fsal, save_every, out_t, out_rot, out_vec, K0, L0)
+            m = be.adaptive_steps(False, False, pk.P, pk.tau, pk.ap, pk.elem, prob.g, rot, vec, control, pk.A, pk.b,
+                                  pk.c, pk.e, tab.order, tab.fsal, save_every, out_t, out_rot, out_vec, K0, L0)
         if m:
             r, v = _from_rows(prob, out_rot[:m], out_vec[:m])
             saved.add(out_t[:m].tolist(), r, v, None)

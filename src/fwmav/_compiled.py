@@ -48,11 +48,17 @@ def _typer(impl: Any) -> Any:
     return typer
 
 
+#: Floating-point liberties LLVM may take: fused multiply-adds, reassociation, reciprocals. Not ``nsz``:
+#: ``x + 0.0`` must keep turning -0 into +0 (the leading-edge sign).
+#: Not ``nnan``/``ninf``: a non-finite state must stay visible to the checks of the loops.
+FASTMATH = {"contract", "reassoc", "arcp"}
+
+
 def _register() -> None:
     for fn in _jit._KERNELS:
-        register_jitable(fn)
+        register_jitable(fastmath=FASTMATH)(fn)
     for py, impl in _jit._COMPILED_AS:
-        overload(py, strict=False)(_typer(impl))
+        overload(py, strict=False, jit_options={"fastmath": FASTMATH})(_typer(impl))
 
 
 _register()
@@ -74,6 +80,11 @@ N_CONST = 150  # body mass (1), body inertia (9), and per wing 7 blocks (63), hi
 
 
 # --------------------------------------------------------------------------- packing (Python side)
+
+
+def threads() -> int:
+    """numba's thread count for batches (``numba.set_num_threads``)."""
+    return int(numba.get_num_threads())
 
 
 def pack_constants(c: dyn.Constants, batch: tuple[int, ...]) -> np.ndarray:
@@ -152,28 +163,28 @@ def pack_tableau(tab: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarr
 # --------------------------------------------------------------------------- unpacking (compiled)
 
 
-@register_jitable
+@register_jitable(fastmath=FASTMATH)
 def _c3(p: Any, o: int) -> tuple:
     return (p[o], p[o + 1], p[o + 2])
 
 
-@register_jitable
+@register_jitable(fastmath=FASTMATH)
 def _c9(p: Any, o: int) -> tuple:
     return (p[o], p[o + 1], p[o + 2], p[o + 3], p[o + 4], p[o + 5], p[o + 6], p[o + 7], p[o + 8])
 
 
-@register_jitable
+@register_jitable(fastmath=FASTMATH)
 def _wing(p: Any, o: int) -> dyn.WingRows:
     return dyn.WingRows(_c9(p, o), _c9(p, o + 9), _c9(p, o + 18), _c9(p, o + 27), _c9(p, o + 36),
                         _c9(p, o + 45), _c9(p, o + 54), _c3(p, o + 63), _c3(p, o + 66), p[o + 69])
 
 
-@register_jitable
+@njit(cache=_CACHE, fastmath=FASTMATH)
 def _constants(p: Any) -> dyn.Constants:
     return dyn.Constants(p[0], _c9(p, 1), _wing(p, 10), _wing(p, 80))
 
 
-@register_jitable
+@register_jitable(fastmath=FASTMATH)
 def _put3(a: Any, o: int, x: tuple) -> None:
     a[o], a[o + 1], a[o + 2] = x[0], x[1], x[2]
 
@@ -181,7 +192,7 @@ def _put3(a: Any, o: int, x: tuple) -> None:
 # --------------------------------------------------------------------------- quasi-steady strip loop
 
 
-@register_jitable
+@register_jitable(fastmath=FASTMATH)
 def _wing_loads(ap: Any, elem: Any, w: dyn.WingRows, Q: tuple, R: tuple, v: tuple, omega: tuple,
                 Omega: tuple) -> tuple[tuple, tuple]:
     """One wing's quasi-steady force and hinge moment (wing frame), summed over its strips."""
@@ -223,7 +234,7 @@ def _wing_loads(ap: Any, elem: Any, w: dyn.WingRows, Q: tuple, R: tuple, v: tupl
     return (Fx_sum, 0.0, Fz_sum), (mx, my, mz)
 
 
-@register_jitable
+@register_jitable(fastmath=FASTMATH)
 def _quasi_steady(ap: Any, elem: Any, c: dyn.Constants, R: tuple, QL: tuple, QR: tuple, v: tuple,
                   omega: tuple, OmL: tuple, OmR: tuple) -> tuple[tuple, tuple]:
     """The quasi-steady generalized force: torso rows (6) and hinge moments (6), as ``generalized_force``."""
@@ -237,7 +248,7 @@ def _quasi_steady(ap: Any, elem: Any, c: dyn.Constants, R: tuple, QL: tuple, QR:
 # --------------------------------------------------------------------------- the vector field
 
 
-@register_jitable
+@register_jitable(fastmath=FASTMATH)
 def _field(shape: bool, c: dyn.Constants, tau: Any, ap: Any, elem: Any, g: float, rot: Any, vec: Any,
            kin: Any, rates: Any, dy: Any, wt: Any) -> None:
     """The Lie system of one vehicle: ``rates (k, 3)``, ``dy (n,)`` at ``rot (k, 9)``, ``vec (n,)``.
@@ -275,7 +286,7 @@ def _field(shape: bool, c: dyn.Constants, tau: Any, ap: Any, elem: Any, g: float
 # --------------------------------------------------------------------------- Lie-group steps
 
 
-@register_jitable
+@njit(cache=_CACHE, fastmath=FASTMATH)
 def _exp_right(out: Any, rot: Any, sigma: Any, scale: float) -> None:
     """``out_j = rot_j exp(hat(scale sigma_j))`` for each rotation row ``j``."""
     for j in range(rot.shape[0]):
@@ -285,7 +296,7 @@ def _exp_right(out: Any, rot: Any, sigma: Any, scale: float) -> None:
             out[j, e] = M[e]
 
 
-@register_jitable
+@njit(cache=_CACHE, fastmath=FASTMATH)
 def _stages(shape: bool, c: dyn.Constants, tau: Any, ap: Any, elem: Any, g: float, h: float, rot: Any,
             vec: Any, A: Any, cg: bool, kin: Any, K: Any, L: Any, first: int, upto: int, rs: Any, ys: Any,
             sig: Any, rates: Any, wt: Any, wt0: Any) -> None:
@@ -306,11 +317,11 @@ def _stages(shape: bool, c: dyn.Constants, tau: Any, ap: Any, elem: Any, g: floa
         for j in range(i):
             a = A[i, j]
             if a != 0.0:
-                ys += (h * a) * L[j]
+                _axpy(ys, h * a, L[j])
                 if cg:
                     _exp_right(rs, rs.copy(), K[j], h * a)
                 else:
-                    sig += (h * a) * K[j]
+                    _axpy(sig, h * a, K[j])
         if not cg and i > 0:
             _exp_right(rs, rot, sig, 1.0)
         _field(shape, c, tau, ap, elem, g, rs, ys, kin[i], rates, L[i], wt)
@@ -324,7 +335,7 @@ def _stages(shape: bool, c: dyn.Constants, tau: Any, ap: Any, elem: Any, g: floa
                 _put3(K[i, r], 0, J)
 
 
-@register_jitable
+@njit(cache=_CACHE, fastmath=FASTMATH)
 def _advance(h: float, rot: Any, vec: Any, Bw: Any, cg: bool, K: Any, L: Any, new_rot: Any, new_vec: Any,
              sig: Any) -> None:
     """The new point ``R exp(h sum_j b_j K_j)`` (RKMK) or ``R prod_j exp(h b_j K_j)`` (CG), ``y + h sum b_j L_j``."""
@@ -335,24 +346,38 @@ def _advance(h: float, rot: Any, vec: Any, Bw: Any, cg: bool, K: Any, L: Any, ne
     for j in range(Bw.shape[0]):
         b = Bw[j]
         if b != 0.0:
-            new_vec += (h * b) * L[j]
+            _axpy(new_vec, h * b, L[j])
             if cg:
                 _exp_right(new_rot, new_rot.copy(), K[j], h * b)
             else:
-                sig += (h * b) * K[j]
+                _axpy(sig, h * b, K[j])
     if not cg:
         _exp_right(new_rot, rot, sig, 1.0)
 
 
-@register_jitable
+@njit(cache=_CACHE, fastmath=FASTMATH)
 def _finite(rot: Any, vec: Any) -> bool:
-    return bool(np.all(np.isfinite(rot)) and np.all(np.isfinite(vec)))
+    for x in rot.flat:
+        if not math.isfinite(x):
+            return False
+    for x in vec.flat:
+        if not math.isfinite(x):
+            return False
+    return True
+
+
+@njit(cache=_CACHE, fastmath=FASTMATH)
+def _axpy(y: Any, a: float, x: Any) -> None:
+    """``y += a x`` in place, elementwise (no temporary array)."""
+    yf, xf = y.reshape(-1), x.reshape(-1)
+    for i in range(yf.shape[0]):
+        yf[i] += a * xf[i]
 
 
 # --------------------------------------------------------------------------- fixed-step loop
 
 
-@njit(cache=_CACHE)
+@njit(cache=_CACHE, fastmath=FASTMATH)
 def _fixed_vehicle(shape: bool, c: dyn.Constants, tb: Any, ap: Any, elem: Any, g: float, r0: Any, y0: Any,
                    times: Any, table: Any, kb: int, rows: Any, end_rows: Any, save_row: Any, A: Any, Bw: Any,
                    cg: bool, out_rot: Any, out_vec: Any, out_wt: Any) -> int:
@@ -366,7 +391,7 @@ def _fixed_vehicle(shape: bool, c: dyn.Constants, tb: Any, ap: Any, elem: Any, g
     rates, wt = np.zeros((k_rot, 3)), np.zeros(6)
     r1, y1 = np.empty_like(r0), np.empty_like(y0)
     wt0 = np.zeros(6)
-    s = A.shape[0]
+    zero, one = np.int64(0), np.int64(1)  # (not literal constants: one compiled stage function for all)
     pending = -1  # a saved row still waiting for its actuator torques (stage 0 of the next step)
     n = times.shape[0] - 1
     for k in range(n + 1):
@@ -375,10 +400,11 @@ def _fixed_vehicle(shape: bool, c: dyn.Constants, tb: Any, ap: Any, elem: Any, g
             if shape:
                 for i in range(s):
                     kin[i] = table[rows[k, i], kb]
-            _stages(shape, c, tb, ap, elem, g, h, r0, y0, A, cg, kin, K, L, 0, s, rs, ys, sig, rates, wt, wt0)
+            _stages(shape, c, tb, ap, elem, g, h, r0, y0, A, cg, kin, K, L, zero, s, rs, ys, sig, rates, wt, wt0)
         elif pending >= 0:  # the chunk's last saved point: evaluate there once
             kin[0] = table[end_rows[n - 1], kb]
-            _stages(shape, c, tb, ap, elem, g, 0.0, r0, y0, A, cg, kin, K, L, 0, 1, rs, ys, sig, rates, wt, wt0)
+            _stages(shape, c, tb, ap, elem, g, 0.0, r0, y0, A, cg, kin, K, L, zero, one, rs, ys, sig, rates, wt,
+                    wt0)
         if pending >= 0:
             out_wt[pending] = wt0
             pending = -1
@@ -398,7 +424,21 @@ def _fixed_vehicle(shape: bool, c: dyn.Constants, tb: Any, ap: Any, elem: Any, g
     return -1
 
 
-@njit(cache=_CACHE, parallel=True)
+@njit(cache=_CACHE, fastmath=FASTMATH)
+def _fixed_one(b: int, shape: bool, P: Any, tau: Any, ap: Any, elem: Any, g: float, rot: Any, vec: Any,
+               times: Any, table: Any, rows: Any, end_rows: Any, save_row: Any, A: Any, Bw: Any, cg: bool,
+               out_rot: Any, out_vec: Any, out_wt: Any, failed: Any) -> None:
+    """Vehicle ``b`` of :func:`fixed_steps`."""
+    c = _constants(P[b if P.shape[0] > 1 else 0])
+    r0, y0 = rot[b].copy(), vec[b].copy()
+    failed[b] = _fixed_vehicle(shape, c, tau[b if tau.shape[0] > 1 else 0], ap, elem, g, r0, y0, times, table,
+                               b if table.shape[1] > 1 else 0, rows, end_rows, save_row, A, Bw, cg,
+                               out_rot[:, b], out_vec[:, b], out_wt[:, b])
+    rot[b] = r0
+    vec[b] = y0
+
+
+@njit(cache=_CACHE, fastmath=FASTMATH)
 def fixed_steps(shape: bool, P: Any, tau: Any, ap: Any, elem: Any, g: float, rot: Any, vec: Any, times: Any,
                 table: Any, rows: Any, end_rows: Any, save_row: Any, A: Any, Bw: Any, cg: bool, out_rot: Any,
                 out_vec: Any, out_wt: Any, failed: Any) -> None:
@@ -408,29 +448,36 @@ def fixed_steps(shape: bool, P: Any, tau: Any, ap: Any, elem: Any, g: float, rot
     ``rows[k, i]`` its row at stage ``i`` of step ``k`` and ``end_rows[k]`` at ``times[k + 1]``.
     ``failed[b]``: the first step whose result is not finite (the vehicle then stops), else -1.
     """
+    for b in range(rot.shape[0]):
+        _fixed_one(b, shape, P, tau, ap, elem, g, rot, vec, times, table, rows, end_rows, save_row, A, Bw, cg,
+                   out_rot, out_vec, out_wt, failed)
+
+
+@njit(cache=_CACHE, parallel=True, fastmath=FASTMATH)
+def fixed_steps_parallel(shape: bool, P: Any, tau: Any, ap: Any, elem: Any, g: float, rot: Any, vec: Any,
+                         times: Any, table: Any, rows: Any, end_rows: Any, save_row: Any, A: Any, Bw: Any, cg: bool,
+                         out_rot: Any, out_vec: Any, out_wt: Any, failed: Any) -> None:
+    """:func:`fixed_steps` with the vehicles shared among numba's threads (``prange``; compiled on first use,
+    by a batch run with more than one thread)."""
     for vehicle in prange(rot.shape[0]):
         b = np.int64(vehicle)  # (a prange index is unsigned: mixed with signed ints it would become a float)
-        c = _constants(P[b if P.shape[0] > 1 else 0])
-        r0, y0 = rot[b].copy(), vec[b].copy()
-        failed[b] = _fixed_vehicle(shape, c, tau[b if tau.shape[0] > 1 else 0], ap, elem, g, r0, y0, times, table,
-                                   b if table.shape[1] > 1 else 0, rows, end_rows, save_row, A, Bw, cg,
-                                   out_rot[:, b], out_vec[:, b], out_wt[:, b])
-        rot[b] = r0
-        vec[b] = y0
+        _fixed_one(b, shape, P, tau, ap, elem, g, rot, vec, times, table, rows, end_rows, save_row, A, Bw, cg,
+                   out_rot, out_vec, out_wt, failed)
 
 
-@njit(cache=_CACHE)
+@njit(cache=_CACHE, fastmath=FASTMATH)
 def evaluate(shape: bool, P: Any, tau: Any, ap: Any, elem: Any, g: float, rot: Any, vec: Any, kin: Any,
              rates: Any, dy: Any, wt: Any) -> None:
     """The vector field of every vehicle at one time: ``rates (B, k, 3)``, ``dy (B, n)``, ``wt (B, 6)``."""
     A = np.zeros((1, 1))
+    zero, one, cg = np.int64(0), np.int64(1), A.shape[0] < 0
     k_rot, n_vec = rot.shape[1], vec.shape[1]
     K, L, k1 = np.zeros((1, k_rot, 3)), np.zeros((1, n_vec)), np.zeros((1, 30))
     rs, ys, sig, r, w = np.empty((k_rot, 9)), np.empty(n_vec), np.zeros((k_rot, 3)), np.zeros((k_rot, 3)), np.zeros(6)
     for b in range(rot.shape[0]):
         k1[0] = kin[b if kin.shape[0] > 1 else 0]
         _stages(shape, _constants(P[b if P.shape[0] > 1 else 0]), tau[b if tau.shape[0] > 1 else 0], ap, elem, g,
-                0.0, rot[b].copy(), vec[b].copy(), A, False, k1, K, L, 0, 1, rs, ys, sig, r, w, wt[b])
+                0.0, rot[b].copy(), vec[b].copy(), A, cg, k1, K, L, zero, one, rs, ys, sig, r, w, wt[b])
         rates[b] = K[0]
         dy[b] = L[0]
 
@@ -438,7 +485,7 @@ def evaluate(shape: bool, P: Any, tau: Any, ap: Any, elem: Any, g: float, rot: A
 # --------------------------------------------------------------------------- adaptive loop
 
 
-@register_jitable
+@njit(cache=_CACHE, fastmath=FASTMATH)
 def _scale(atol: float, rtol: float, y_old: Any, y_new: Any) -> Any:
     """``atol + rtol max(|y_old|, |y_new|)``; with ``atol = 0`` floored at ``rtol`` times the largest component."""
     mag = np.maximum(np.abs(y_old), np.abs(y_new))
@@ -449,7 +496,7 @@ def _scale(atol: float, rtol: float, y_old: Any, y_new: Any) -> Any:
     return out
 
 
-@register_jitable
+@njit(cache=_CACHE, fastmath=FASTMATH)
 def _norm(atol: float, rtol: float, rot_part: Any, vec_part: Any, scale: Any) -> float:
     """RMS over the components of ``rot_part / (atol + rtol)`` and ``vec_part / scale``."""
     r = rot_part / (atol + rtol)
@@ -457,16 +504,17 @@ def _norm(atol: float, rtol: float, rot_part: Any, vec_part: Any, scale: Any) ->
     return math.sqrt((np.sum(r * r) + np.sum(v * v)) / (rot_part.size + vec_part.size))
 
 
-@njit(cache=_CACHE)
-def adaptive_steps(P: Any, tau: Any, ap: Any, elem: Any, g: float, rot: Any, vec: Any, control: Any,
-                   A: Any, Bw: Any, Cw: Any, E: Any, order: int, fsal: bool, save_every: int, out_t: Any,
-                   out_rot: Any, out_vec: Any, K0: Any, L0: Any) -> int:
+@njit(cache=_CACHE, fastmath=FASTMATH)
+def adaptive_steps(shape: bool, cg: bool, P: Any, tau: Any, ap: Any, elem: Any, g: float, rot: Any, vec: Any,
+                   control: Any, A: Any, Bw: Any, Cw: Any, E: Any, order: int, fsal: bool, save_every: int,
+                   out_t: Any, out_rot: Any, out_vec: Any, K0: Any, L0: Any) -> int:
     """Adaptive RKMK steps of a torque-driven batch sharing one step (the rules of ``AdaptiveLieSolver``).
 
     ``control``: ``[t, t_bound, h, max_step, rtol, atol, nfev, n_accepted, n_rejected, status, started]``,
-    updated in place (``h <= 0`` with ``started = 0``: pick the first step). ``K0``, ``L0``: the first-stage
-    evaluation at the current point (FSAL), kept between calls. Runs until ``t_bound``, a full output buffer
-    (``out_t``) or a failure (``status``: 1 non-finite error estimate, 2 step-size underflow, 3 non-finite
+    updated in place (``h <= 0`` with ``started = 0``: pick the first step). ``shape`` and ``cg`` must be
+    False (they are arguments so that the stage function compiles once for every entry point). ``K0``, ``L0``:
+    the first-stage evaluation at the current point (FSAL), kept between calls. Runs until ``t_bound``, a full
+    output buffer (``out_t``) or a failure (``status``: 1 non-finite error estimate, 2 step-size underflow, 3 non-finite
     state); returns the number of rows written.
     """
     B, k_rot, n_vec = rot.shape[0], rot.shape[1], vec.shape[1]
@@ -474,6 +522,7 @@ def adaptive_steps(P: Any, tau: Any, ap: Any, elem: Any, g: float, rot: Any, vec
     t, t_bound, h, max_step = control[0], control[1], control[2], control[3]
     rtol, atol = control[4], control[5]
     nfev, n_acc, n_rej = int(control[6]), int(control[7]), int(control[8])
+    zero, one = np.int64(0), np.int64(1)  # (not literal constants: one compiled stage function for all)
     kin = np.zeros((s, 30))
     wt, wt0 = np.zeros(6), np.zeros(6)
     rates = np.zeros((k_rot, 3))
@@ -482,8 +531,8 @@ def adaptive_steps(P: Any, tau: Any, ap: Any, elem: Any, g: float, rot: Any, vec
     rs, ys, sig = np.empty((k_rot, 9)), np.empty(n_vec), np.zeros((k_rot, 3))
     if control[10] == 0.0:
         for b in range(B):
-            _stages(False, _constants(P[b if P.shape[0] > 1 else 0]), tau[b if tau.shape[0] > 1 else 0], ap, elem,
-                    g, 0.0, rot[b], vec[b], A, False, kin, K[b], L[b], 0, 1, rs, ys, sig, rates, wt, wt0)
+            _stages(shape, _constants(P[b if P.shape[0] > 1 else 0]), tau[b if tau.shape[0] > 1 else 0], ap, elem,
+                    g, 0.0, rot[b], vec[b], A, cg, kin, K[b], L[b], zero, one, rs, ys, sig, rates, wt, wt0)
             K0[b] = K[b, 0]
             L0[b] = L[b, 0]
         nfev += 1
@@ -506,8 +555,8 @@ def adaptive_steps(P: Any, tau: Any, ap: Any, elem: Any, g: float, rot: Any, vec
                     _scale(atol, rtol, vec[b], vec[b])
                 _exp_right(r1, rot[b], K0[b], h0)
                 y1[:] = vec[b] + h0 * L0[b]
-                _stages(False, _constants(P[b if P.shape[0] > 1 else 0]), tau[b if tau.shape[0] > 1 else 0], ap,
-                        elem, g, 0.0, r1, y1, A, False, kin, K[b], L[b], 0, 1, rs, ys, sig, rates, wt, wt0)
+                _stages(shape, _constants(P[b if P.shape[0] > 1 else 0]), tau[b if tau.shape[0] > 1 else 0], ap,
+                        elem, g, 0.0, r1, y1, A, cg, kin, K[b], L[b], zero, one, rs, ys, sig, rates, wt, wt0)
                 d2 = max(d2, _norm(atol, rtol, K[b, 0] - K0[b], L[b, 0] - L0[b], sc) / h0)
             nfev += 1
             h1 = max(1e-6, h0 * 1e-3) if max(d1, d2) <= 1e-15 else (0.01 / max(d1, d2)) ** (1.0 / order)
@@ -533,16 +582,16 @@ def adaptive_steps(P: Any, tau: Any, ap: Any, elem: Any, g: float, rot: Any, vec
                 tb = tau[b if tau.shape[0] > 1 else 0]
                 K[b, 0] = K0[b]
                 L[b, 0] = L0[b]
-                _stages(False, _constants(P[b if P.shape[0] > 1 else 0]), tb, ap, elem, g, h, rot[b], vec[b], A,
-                        False, kin, K[b], L[b], 1, s, rs, ys, sig, rates, wt, wt0)
+                _stages(shape, _constants(P[b if P.shape[0] > 1 else 0]), tb, ap, elem, g, h, rot[b], vec[b], A,
+                        cg, kin, K[b], L[b], one, s, rs, ys, sig, rates, wt, wt0)
                 last[b] = rates
-                _advance(h, rot[b], vec[b], Bw, False, K[b], L[b], new_rot[b], new_vec[b], sig)
+                _advance(h, rot[b], vec[b], Bw, cg, K[b], L[b], new_rot[b], new_vec[b], sig)
                 err_r[:] = 0.0
                 err_v[:] = 0.0
                 for j in range(s):
                     if E[j] != 0.0:
-                        err_r += (h * E[j]) * K[b, j]
-                        err_v += (h * E[j]) * L[b, j]
+                        _axpy(err_r, h * E[j], K[b, j])
+                        _axpy(err_v, h * E[j], L[b, j])
                 err = max(err, _norm(atol, rtol, err_r, err_v, _scale(atol, rtol, vec[b], new_vec[b])))
             nfev += s - 1
             if not math.isfinite(err):
@@ -567,8 +616,8 @@ def adaptive_steps(P: Any, tau: Any, ap: Any, elem: Any, g: float, rot: Any, vec
                 K0[b] = last[b]  # the last stage is evaluated at the new point
                 L0[b] = L[b, s - 1]
             else:
-                _stages(False, _constants(P[b if P.shape[0] > 1 else 0]), tau[b if tau.shape[0] > 1 else 0], ap,
-                        elem, g, 0.0, rot[b], vec[b], A, False, kin, K[b], L[b], 0, 1, rs, ys, sig, rates, wt, wt0)
+                _stages(shape, _constants(P[b if P.shape[0] > 1 else 0]), tau[b if tau.shape[0] > 1 else 0], ap,
+                        elem, g, 0.0, rot[b], vec[b], A, cg, kin, K[b], L[b], zero, one, rs, ys, sig, rates, wt, wt0)
                 K0[b] = K[b, 0]
                 L0[b] = L[b, 0]
         if not fsal:
