@@ -24,7 +24,6 @@ package version and a hash of every kernel source file
 
 from __future__ import annotations
 
-import hashlib
 import importlib.util
 import os
 import sys
@@ -148,6 +147,8 @@ def kernel_sources() -> list[Path]:
 
 def source_hash() -> str:
     """SHA-256 (first 16 hex digits) of the kernel sources, in a fixed order."""
+    import hashlib
+
     h = hashlib.sha256()
     for p in kernel_sources():
         h.update(p.name.encode())
