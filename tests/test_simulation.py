@@ -208,3 +208,28 @@ def test_kinematics_is_evaluated_twice_per_rk4_step_and_reused_buffers_are_safe(
     again = fw.simulate(pre.vehicle, s0, T, T / 50, kinematics=reusing)
     np.testing.assert_array_equal(again.states.R, ref.states.R)
     np.testing.assert_array_equal(again.states.Omega, ref.states.Omega)
+
+
+@pytest.mark.parametrize("jit", [False, True])
+def test_a_batch_of_one_runs_unbatched_and_keeps_its_axes(jit):
+    """Batch axes of length one are dropped for the run (the float path) and put back in the result."""
+    before = fw.config.jit
+    fw.config.jit = jit
+    try:
+        fly = fw.presets.drosophila()
+        o = fly.hover
+        one = fw.State(*(np.asarray(getattr(o.state, k))[None, None] for k in ("R", "x", "Q", "v", "omega", "Omega")))
+        kw = dict(duration=12 * o.period / 120, dt=o.period / 120, aero=fly.aero, save_every=5)
+        a = fw.simulate(fly.vehicle, one, kinematics=o.kinematics, **kw)
+        b = fw.simulate(fly.vehicle, o.state, kinematics=o.kinematics, **kw)
+        assert a.states.batch_shape == (len(b), 1, 1) and a.wing_torques.shape == (len(b), 1, 1, 2, 3)
+        for k in ("R", "x", "Q", "v", "omega", "Omega"):
+            np.testing.assert_array_equal(np.asarray(getattr(a.states, k))[:, 0, 0], getattr(b.states, k))
+        np.testing.assert_array_equal(a.wing_torques[:, 0, 0], b.wing_torques)
+        # a failure keeps the axes on the partial trajectory too
+        tau = np.full((1, 2, 3), 1e300)
+        with pytest.raises(fw.SimulationError) as info:
+            fw.simulate(fly.vehicle, one[0], 1e-3, 1e-4, wing_torques=tau)
+        assert info.value.trajectory.states.batch_shape[1:] == (1,)
+    finally:
+        fw.config.jit = before

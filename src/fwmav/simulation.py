@@ -531,6 +531,112 @@ def simulate(vehicle: Vehicle, state0: State, duration: float, dt: float, *,
     unchanged; the partial result is attached to them as
     ``exc.fwmav_trajectory`` (``status = -1``).
     """
+    one = _batch_of_one(vehicle, state0, wing_torques, kinematics, aero, events)
+    if one is None:
+        return _simulate(vehicle, state0, duration, dt, wing_torques=wing_torques, kinematics=kinematics, aero=aero,
+                         gravity=gravity, method=method, save_every=save_every, rtol=rtol, atol=atol,
+                         t_eval=t_eval, events=events, first_step=first_step, on_failure=on_failure)
+    state1, torques1, kin1, batch = one
+    try:
+        tr = _simulate(vehicle, state1, duration, dt, wing_torques=torques1, kinematics=kin1, aero=aero,
+                       gravity=gravity, method=method, save_every=save_every, rtol=rtol, atol=atol, t_eval=t_eval,
+                       events=events, first_step=first_step, on_failure=on_failure)
+    except SimulationError as err:
+        if err.trajectory is not None:
+            err.trajectory = _with_batch(err.trajectory, batch)
+        raise
+    except PASS_THROUGH as exc:
+        if getattr(exc, "fwmav_trajectory", None) is not None:
+            exc.fwmav_trajectory = _with_batch(exc.fwmav_trajectory, batch)  # type: ignore[union-attr]
+        raise
+    return _with_batch(tr, batch)
+
+
+class _Squeezed:
+    """Kinematics of a batch of one, with the batch axes dropped (so that the run takes the float path)."""
+
+    def __init__(self, kinematics: Callable, n: int) -> None:
+        self.kinematics, self.n = kinematics, n
+        if callable(getattr(kinematics, "tabulate", None)):
+            self.tabulate = self._tabulate
+
+    @staticmethod
+    def _drop(a: Any, tail: int, lead: int) -> Any:
+        a = np.asarray(a)
+        if a.ndim == lead + tail:
+            return a
+        return a.reshape(a.shape[:lead] + a.shape[a.ndim - tail:]) if a.size == math.prod(
+            a.shape[:lead] + a.shape[a.ndim - tail:]) else a
+
+    def __call__(self, t: Any) -> Any:
+        out = self.kinematics(t)
+        if not (isinstance(out, tuple) and len(out) == 3):
+            return out
+        return self._drop(out[0], 3, 0), self._drop(out[1], 2, 0), self._drop(out[2], 2, 0)
+
+    def _tabulate(self, t: NDArray) -> Any:
+        out = self.kinematics.tabulate(t)
+        return self._drop(out[0], 3, 1), self._drop(out[1], 2, 1), self._drop(out[2], 2, 1)
+
+
+def _batch_of_one(vehicle: Any, state0: Any, wing_torques: Any, kinematics: Any, aero: Any,
+                  events: Any) -> tuple[State, Any, Any, tuple[int, ...]] | None:
+    """A run whose batch axes all have length 1, without them: ``(state, torques, kinematics, batch)``.
+
+    A batch of one then takes the float path (no NumPy call per operation). ``None`` when the run has no
+    such axes, or when a user callable might depend on them (torque functions, feedback kinematics,
+    events, user aerodynamics, batched vehicle parameters): those run as given.
+    """
+    if not (isinstance(vehicle, Vehicle) and isinstance(state0, State)) or vehicle.batch_shape != ():
+        return None
+    batch = state0.batch_shape
+    if not batch or math.prod(batch) != 1 or events is not None or callable(wing_torques):
+        return None
+    if aero is not None and not _is_builtin_aero(aero):
+        return None
+    kin1 = kinematics
+    if kinematics is not None:
+        if hasattr(kinematics, "plan") or not callable(kinematics):
+            return None
+        try:
+            inspect.signature(kinematics).bind(None)
+        except (TypeError, ValueError):
+            return None
+        kin1 = _Squeezed(kinematics, len(batch))
+    torques1 = wing_torques
+    if wing_torques is not None:
+        tq = np.asarray(wing_torques)
+        if tq.dtype.kind not in "iuf" or tq.shape[-2:] != (2, 3) or tq.size != 6:
+            return None
+        torques1 = tq.reshape(2, 3)
+    return state0[(0,) * len(batch)], torques1, kin1, batch
+
+
+def _is_builtin_aero(aero: Any) -> bool:
+    from .aero.quasi_steady import QuasiSteady
+
+    return type(aero) is QuasiSteady and not callable(aero.wind)
+
+
+def _with_batch(tr: Trajectory, batch: tuple[int, ...]) -> Trajectory:
+    """``tr`` of an unbatched run with the batch axes of length one put back."""
+    from dataclasses import replace
+
+    n = len(tr)
+    st = tr.states
+    fields = {k: np.asarray(getattr(st, k)).reshape((n,) + batch + np.shape(getattr(st, k))[1:])
+              for k in ("R", "x", "Q", "v", "omega", "Omega")}
+    tau = np.asarray(tr.wing_torques).reshape((n,) + batch + (2, 3))
+    return replace(tr, states=State._unchecked(**fields), wing_torques=tau)
+
+
+def _simulate(vehicle: Vehicle, state0: State, duration: float, dt: float, *,
+             wing_torques: ArrayLike | _TorqueFn | None = None, kinematics: Any = None,
+             aero: Any = None, gravity: float = dyn.GRAVITY, method: str | Tableau = "rkmk4",
+             save_every: int = 1, rtol: float | None = None, atol: float | None = None,
+             t_eval: ArrayLike | None = None, events: Any = None,
+             first_step: float | None = None, on_failure: str = "raise") -> Trajectory:
+    """The implementation of :func:`simulate` (no batch-of-one squeezing)."""
     if not isinstance(vehicle, Vehicle):
         raise TypeError(f"vehicle must be a fwmav.Vehicle, got {type(vehicle).__name__}")
     if not isinstance(state0, State):
