@@ -137,3 +137,17 @@ def test_every_cli_error_is_one_line_with_exit_code_2(argv, words, capsys):
 def test_coarse_steps_warn(capsys):
     assert main(["simulate", "--wingbeats", "1", "--steps-per-beat", "10"]) == 0
     assert "too coarse" in capsys.readouterr().err
+
+
+def test_info_names_the_path_and_simulate_reports_it(capsys):
+    import fwmav as fw
+
+    assert main(["info"]) == 0
+    out = capsys.readouterr().out
+    info = fw.info()
+    assert f"fwmav {fw.__version__}" in out and f"on the {info['path']}" in out
+    if info["reason"]:
+        assert info["reason"] in out
+    assert main(["simulate", "--wingbeats", "1", "--steps-per-beat", "50"]) == 0
+    line = [x for x in capsys.readouterr().out.splitlines() if "run time" in x][0]
+    assert f"on the {info['path']} path" in line

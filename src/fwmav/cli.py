@@ -9,7 +9,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from . import presets
+from . import _jit, presets
 from .integrators import TABLEAUS
 from .lie import log_so3
 from .report import summarize
@@ -117,7 +117,20 @@ def build_parser() -> argparse.ArgumentParser:
     h.add_argument("--full", action="store_true", help="also the lateral modes (8 coordinates)")
     h.add_argument("--plot", metavar="FILE", default=None,
                    help="write the eigenvalues in the complex plane and the mode shapes to FILE")
+    sub.add_parser("info", help="versions, and which path (compiled or NumPy) simulate takes and why",
+                   description="Print fwmav's version, Python, NumPy and numba versions, whether the compiled path "
+                               "(pip install \"fwmav[fast]\") is active and why not, and its cache directory.")
     return p
+
+
+def _info() -> int:
+    i = _jit.info()
+    path = i["path"] + ("" if i["reason"] is None else f" path: {i['reason']}")
+    print(f"fwmav {i['version']}: Python {i['python']}, NumPy {i['numpy']}, numba {i['numba'] or 'not installed'}")
+    print(f"  simulate runs on the {path}" + (" path" if i["reason"] is None else ""))
+    if i["cache_dir"]:
+        print(f"  compiled cache: {i['cache_dir']}")
+    return 0
 
 
 class CliError(Exception):
@@ -227,7 +240,8 @@ def _run(args: argparse.Namespace) -> int:
     elif args.published:
         print("  published wing motion from rest (untrimmed)")
     print(f"  duration {duration:.6g} s = {args.wingbeats:g} wingbeats at {f:g} Hz; "
-          f"{len(traj) - 1} steps of {dt:.3g} s; run time {wall:.2f} s")
+          f"{len(traj) - 1} steps of {dt:.3g} s; run time {wall:.2f} s on the {traj.path} path"
+          + (f": {traj.path_reason}" if traj.path_reason else ""))
     extra = {}
     if aero is not None and args.mode == "shape" and args.wingbeats >= 1:
         summ = summarize(traj, None if ctrl else kin, f, gravity=args.gravity if args.gravity > 0 else 9.81)
@@ -336,6 +350,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.command == "hover":
             _check_plot_path(args.plot)
             return _hover(args)
+        if args.command == "info":
+            return _info()
     except CliError as exc:
         print(f"fwmav: error: {exc}", file=sys.stderr)
         return 2
