@@ -532,15 +532,13 @@ def simulate(vehicle: Vehicle, state0: State, duration: float, dt: float, *,
     ``exc.fwmav_trajectory`` (``status = -1``).
     """
     one = _batch_of_one(vehicle, state0, wing_torques, kinematics, aero, events)
+    options = dict(aero=aero, gravity=gravity, method=method, save_every=save_every, rtol=rtol, atol=atol,
+                   t_eval=t_eval, events=events, first_step=first_step, on_failure=on_failure)
     if one is None:
-        return _simulate(vehicle, state0, duration, dt, wing_torques=wing_torques, kinematics=kinematics, aero=aero,
-                         gravity=gravity, method=method, save_every=save_every, rtol=rtol, atol=atol,
-                         t_eval=t_eval, events=events, first_step=first_step, on_failure=on_failure)
+        return _simulate(vehicle, state0, duration, dt, wing_torques=wing_torques, kinematics=kinematics, **options)
     state1, torques1, kin1, batch = one
     try:
-        tr = _simulate(vehicle, state1, duration, dt, wing_torques=torques1, kinematics=kin1, aero=aero,
-                       gravity=gravity, method=method, save_every=save_every, rtol=rtol, atol=atol, t_eval=t_eval,
-                       events=events, first_step=first_step, on_failure=on_failure)
+        tr = _simulate(vehicle, state1, duration, dt, wing_torques=torques1, kinematics=kin1, **options)
     except SimulationError as err:
         if err.trajectory is not None:
             err.trajectory = _with_batch(err.trajectory, batch)
