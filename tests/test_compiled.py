@@ -324,3 +324,24 @@ def test_import_does_not_load_numba_and_the_switch_turns_it_off():
     assert r.returncode == 0 and r.stdout.strip() == "numpy | turned off (FWMAV_JIT=0)", r.stderr
     r = _python("import fwmav", FWMAV_JIT="maybe")
     assert r.returncode != 0 and "FWMAV_JIT must be 0 or 1" in r.stderr
+
+
+def test_an_exception_inside_the_compiled_loop_hands_over_to_numpy(monkeypatch):
+    """A singular mass matrix raises ZeroDivisionError in compiled code: the NumPy loop redoes the chunk."""
+    o = FLY.hover
+    kw = dict(vehicle=FLY.vehicle, state0=o.state, duration=20 * o.period / 120, dt=o.period / 120,
+              kinematics=o.kinematics, aero=FLY.aero)
+    clean = fw.simulate(**kw)
+
+    def singular(*args):
+        raise ZeroDivisionError("float division by zero")
+
+    monkeypatch.setattr(C, "fixed_steps", singular)
+    tr = fw.simulate(**kw)
+    assert tr.path == "numpy" and "then the NumPy path" in tr.path_reason
+    np.testing.assert_allclose(tr.states.x, clean.states.x, rtol=1e-12, atol=1e-15)
+    monkeypatch.setattr(C, "adaptive_steps", singular)
+    veh, st0, _ = tumbling_robot()
+    with pytest.raises(fw.SimulationError, match="mass matrix became singular") as info:
+        fw.simulate(veh, st0, 0.01, 1.0, wing_torques=np.zeros((2, 3)), method="rkmk45")
+    assert len(info.value.trajectory) == 1  # the start is kept

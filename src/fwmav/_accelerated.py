@@ -197,8 +197,12 @@ def run_fixed(be: Any, prob: Any, tab: Any, rots: NDArray, y: NDArray, dt: float
         out_wt = np.empty((m, B, 6))
         failed = np.full(B, -1, dtype=np.int64)
         start_rot, start_vec = rot.copy(), vec.copy()
-        steps_of(prob.shape_mode, pk.P, pk.tau, pk.ap, pk.elem, prob.g, rot, vec, times, table, rows,
-                       end_rows, save_row, pk.A, pk.b, pk.cg, out_rot, out_vec, out_wt, failed)
+        try:
+            steps_of(prob.shape_mode, pk.P, pk.tau, pk.ap, pk.elem, prob.g, rot, vec, times, table, rows,
+                     end_rows, save_row, pk.A, pk.b, pk.cg, out_rot, out_vec, out_wt, failed)
+        except (ZeroDivisionError, OverflowError, FloatingPointError):  # a singular mass matrix: the NumPy loop
+            rot, vec = start_rot, start_vec  # redoes this chunk and reports the failure where it happens
+            break
         if (failed >= 0).any():  # redo up to the first failing step; the NumPy loop takes it from there
             k_fail = int(failed[failed >= 0].min())
             rot, vec = start_rot, start_vec
@@ -261,15 +265,19 @@ def run_adaptive(be: Any, prob: Any, tab: Any, rots: NDArray, y: NDArray, durati
     pk = _Packed(be, prob, tab)
     rot, vec = _to_rows(prob, rots, y)
     B, k_rot, n_vec = rot.shape[0], rot.shape[1], vec.shape[1]
-    control = np.array([0.0, duration, first_step or 0.0, max_step, rtol, atol, 0, 0, 0, 0, 0], dtype=float)
+    control = np.array([0.0, duration, first_step or 0.0, max_step, rtol, atol, 0, 0, 0, 0, 0, 0], dtype=float)
     K0, L0 = np.zeros((B, k_rot, 3)), np.zeros((B, n_vec))
     while True:
         out_t = np.empty(ADAPTIVE_ROWS)
         out_rot = np.empty((ADAPTIVE_ROWS, B, k_rot, 9))
         out_vec = np.empty((ADAPTIVE_ROWS, B, n_vec))
-        with np.errstate(all="ignore"):
+        control[11] = 0
+        try:
             m = be.adaptive_steps(False, False, pk.P, pk.tau, pk.ap, pk.elem, prob.g, rot, vec, control, pk.A, pk.b,
                                   pk.c, pk.e, tab.order, tab.fsal, save_every, out_t, out_rot, out_vec, K0, L0)
+        except (ZeroDivisionError, OverflowError, FloatingPointError):  # a singular mass matrix
+            m = int(control[11])
+            control[9] = 4
         if m:
             r, v = _from_rows(prob, out_rot[:m], out_vec[:m])
             saved.add(out_t[:m].tolist(), r, v, None)

@@ -513,7 +513,8 @@ def adaptive_steps(shape: bool, cg: bool, P: Any, tau: Any, ap: Any, elem: Any, 
                    out_t: Any, out_rot: Any, out_vec: Any, K0: Any, L0: Any) -> int:
     """Adaptive RKMK steps of a torque-driven batch sharing one step (the rules of ``AdaptiveLieSolver``).
 
-    ``control``: ``[t, t_bound, h, max_step, rtol, atol, nfev, n_accepted, n_rejected, status, started]``,
+    ``control``: ``[t, t_bound, h, max_step, rtol, atol, nfev, n_accepted, n_rejected, status, started,
+    rows written]``,
     updated in place (``h <= 0`` with ``started = 0``: pick the first step). ``shape`` and ``cg`` must be
     False (they are arguments so that the stage function compiles once for every entry point). ``K0``, ``L0``:
     the first-stage evaluation at the current point (FSAL), kept between calls. Runs until ``t_bound``, a full
@@ -634,6 +635,8 @@ def adaptive_steps(shape: bool, cg: bool, P: Any, tau: Any, ap: Any, elem: Any, 
             out_rot[written] = rot
             out_vec[written] = vec
             written += 1
+        control[0], control[11] = t, written  # what a ZeroDivisionError raised later leaves behind
+        control[6], control[7], control[8] = nfev, n_acc, n_rej
     control[0], control[2] = t, h
     control[6], control[7], control[8], control[9] = nfev, n_acc, n_rej, status
     return written

@@ -938,7 +938,8 @@ def _simulate_adaptive(prob: _Problem, state0: State, duration: float, max_step:
 #: Why the compiled adaptive loop stopped, by its status code.
 _ADAPTIVE_FAILURES = {1: "non-finite error estimate",
                       2: "Required step size is less than spacing between numbers (step size underflow)",
-                      3: "the state became non-finite"}
+                      3: "the state became non-finite",
+                      4: "the mass matrix became singular or the state overflowed"}
 
 
 def _adaptive_compiled(backend: Any, prob: _Problem, tab: Tableau, rots: NDArray, y: NDArray, duration: float,
