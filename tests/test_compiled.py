@@ -345,3 +345,23 @@ def test_an_exception_inside_the_compiled_loop_hands_over_to_numpy(monkeypatch):
     with pytest.raises(fw.SimulationError, match="mass matrix became singular") as info:
         fw.simulate(veh, st0, 0.01, 1.0, wing_torques=np.zeros((2, 3)), method="rkmk45")
     assert len(info.value.trajectory) == 1  # the start is kept
+
+
+def test_an_interrupt_between_compiled_chunks_keeps_the_finished_chunks(monkeypatch):
+    from fwmav import _accelerated
+
+    monkeypatch.setattr(_accelerated, "CHUNK_STEPS", 5)
+    o = FLY.hover
+    dt = o.period / 120
+
+    def kin(t):
+        if t > 12.5 * dt:
+            raise KeyboardInterrupt
+        return o.kinematics(t)
+
+    with pytest.raises(KeyboardInterrupt) as info:
+        fw.simulate(FLY.vehicle, o.state, 30 * dt, dt, kinematics=kin, aero=FLY.aero)
+    tr = info.value.fwmav_trajectory
+    assert tr.path == "compiled" and tr.status == -1
+    assert len(tr) == 11 and tr.t[-1] == pytest.approx(10 * dt)  # chunks of 5 steps: 0-5, 5-10 done
+    assert tr.message == "interrupted by KeyboardInterrupt after 10 steps"

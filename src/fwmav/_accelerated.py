@@ -32,8 +32,10 @@ from . import _jit
 
 #: Memory a chunk's saved states and tabulated wing motion may take (bytes).
 CHUNK_BYTES = 32 * 2**20
-#: Most steps per chunk (bounds the latency of an interrupt and the table's size).
+#: Most steps per chunk, and most vehicle-steps (a chunk cannot be interrupted: Ctrl-C waits for its end,
+#: ~1 s for 2**18 vehicle-steps in vacuum, a few seconds with aerodynamics).
 CHUNK_STEPS = 8192
+CHUNK_VEHICLE_STEPS = 2**18
 
 
 def plan(prob: Any, adaptive: bool, t_eval: Any = None, events: Any = None) -> tuple[Any, str | None]:
@@ -157,7 +159,8 @@ def run_fixed(be: Any, prob: Any, tab: Any, rots: NDArray, y: NDArray, dt: float
 
     per_save = B * (k_rot * 9 + n_vec + 6) * 8
     per_step_table = (s + 1) * 30 * 8 * (B if prob.shape_mode else 0)
-    chunk = max(1, min(CHUNK_STEPS, CHUNK_BYTES // max(1, per_save // save_every + per_step_table)))
+    chunk = max(1, min(CHUNK_STEPS, CHUNK_VEHICLE_STEPS // B,
+                       CHUNK_BYTES // max(1, per_save // save_every + per_step_table)))
     k = 0
     planned = -1
     c = pk.c
@@ -217,6 +220,7 @@ def run_fixed(be: Any, prob: Any, tab: Any, rots: NDArray, y: NDArray, dt: float
             break
         _save(prob, saved, times[1:][is_saved], out_rot, out_vec, out_wt, table, end_rows[is_saved])
         k = k_end
+        prob.steps_done = k  # what an interrupt between chunks reports
     r, v = _from_solver(prob, rot, vec)
     return r, v, k, planned
 

@@ -201,6 +201,7 @@ class _Problem:
         self.torques = torques
         self.batch = batch
         self.consts = dyn.constants(vehicle, dyn.wing_inertia(vehicle, aero))
+        self.steps_done = 0  # steps finished on the compiled path (fwmav._accelerated)
         self.shape_mode = kinematics is not None
         self._torque_rows = None if torques is None or callable(torques) else dyn._rows(
             np.broadcast_to(torques, batch + (2, 3)) if batch else torques, 2)
@@ -756,6 +757,7 @@ def _simulate(vehicle: Vehicle, state0: State, duration: float, dt: float, *,
                 rots, y = new_rots, new_y
                 n_done = k + 1
     except PASS_THROUGH as exc:  # keep what was computed reachable, then let it propagate unchanged
+        n_done = max(n_done, getattr(prob, "steps_done", 0))  # (steps the compiled chunks finished)
         if saved.t:
             status, message = -1, f"interrupted by {type(exc).__name__} after {n_done} steps"
             exc.fwmav_trajectory = build()  # type: ignore[union-attr]
