@@ -3,6 +3,8 @@ shape-driven mode, batching, bookkeeping and failure handling."""
 
 from __future__ import annotations
 
+import sys
+
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
@@ -233,3 +235,19 @@ def test_a_batch_of_one_runs_unbatched_and_keeps_its_axes(jit):
         assert info.value.trajectory.states.batch_shape[1:] == (1,)
     finally:
         fw.config.jit = before
+
+
+def test_info_and_the_path_of_a_run_agree_with_or_without_numba():
+    """Runs everywhere (CI runs the suite without numba and with it): the reported path is the one taken."""
+    import importlib.util
+
+    info = fw.info()
+    assert set(info) >= {"version", "numpy", "numba", "jit", "path", "reason", "loaded", "cache_dir"}
+    pre = fw.presets.paper()
+    tr = fw.simulate(pre.vehicle, pre.initial_state, 5e-4, 1e-4, kinematics=pre.kinematics)
+    assert tr.path == info["path"] and tr.path_reason == info["reason"]
+    if importlib.util.find_spec("numba") is None:
+        assert info["numba"] is None and 'pip install "fwmav[fast]"' in info["reason"]
+        assert "numba" not in sys.modules
+    with pytest.raises(TypeError, match="config.jit"):
+        fw.config.jit = "no"
