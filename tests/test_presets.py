@@ -124,3 +124,31 @@ def test_vacuum_preset_has_no_hover():
     pre = fw.presets.paper()
     assert pre.hover is None
     np.testing.assert_allclose(pre.initial_state.v, 0.0)
+
+
+@pytest.mark.parametrize("name", sorted(fw.presets.PRESETS))
+def test_every_preset_pickles_and_runs_the_same_after(name):
+    """Issue 11 in part: results and models leave the process (the beta planform's chord was a closure)."""
+    import pickle
+
+    pre = fw.presets.get_preset(name)
+    T = 1.0 / pre.frequency
+    kw = dict(duration=10 * T / 100, dt=T / 100, kinematics=pre.kinematics, aero=pre.aero)
+    tr = fw.simulate(pre.vehicle, pre.initial_state, **kw)
+    back = pickle.loads(pickle.dumps(pre))
+    assert back.name == pre.name and back.sources == pre.sources
+    again = fw.simulate(back.vehicle, back.initial_state, **dict(kw, kinematics=back.kinematics, aero=back.aero))
+    np.testing.assert_array_equal(again.states.xi, tr.states.xi)
+    tr2 = pickle.loads(pickle.dumps(tr))
+    np.testing.assert_array_equal(tr2.states.R, tr.states.R)
+    np.testing.assert_array_equal(tr2.wing_torques, tr.wing_torques)
+    assert (tr2.method, tr2.path, tr2.status) == (tr.method, tr.path, tr.status)
+
+
+def test_reprs_are_short_and_say_what_the_object_is():
+    pre = fw.presets.drosophila()
+    tr = fw.simulate(pre.vehicle, pre.initial_state, 3e-4, 3e-5, kinematics=pre.kinematics, aero=pre.aero)
+    for obj, words in ((pre, ["drosophila", "221 Hz", "QuasiSteady"]), (pre.vehicle, ["kg", "beta", "batch ()"]),
+                       (tr, ["11 samples", "shape-driven", "rkmk4", "success"])):
+        text = repr(obj)
+        assert len(text) <= 1000 and all(w in text for w in words), text

@@ -46,6 +46,41 @@ def _positive(name: str, value: object) -> float:
     return v
 
 
+@dataclass(frozen=True)
+class _ConstantChord:
+    """``c(eta) = chord`` (a module-level callable, so that planforms pickle)."""
+
+    chord: float
+
+    def __call__(self, eta: NDArray) -> NDArray:
+        return np.full(np.shape(eta), self.chord)
+
+
+@dataclass(frozen=True)
+class _EllipticChord:
+    """``c(eta) = c0 sqrt(1 - eta^2)``."""
+
+    c0: float
+
+    def __call__(self, eta: NDArray) -> NDArray:
+        return self.c0 * np.sqrt(np.clip(1.0 - np.asarray(eta) ** 2, 0.0, None))
+
+
+@dataclass(frozen=True)
+class _BetaChord:
+    """``c(eta) = norm eta^(p-1) (1-eta)^(q-1)`` (0 where that is not finite, at a root or tip singularity)."""
+
+    norm: float
+    p: float
+    q: float
+
+    def __call__(self, eta: NDArray) -> NDArray:
+        e = np.clip(np.asarray(eta, dtype=float), 0.0, 1.0)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            out = self.norm * e ** (self.p - 1.0) * (1.0 - e) ** (self.q - 1.0)
+        return np.where(np.isfinite(out), out, 0.0)
+
+
 @dataclass(frozen=True, eq=False)
 class Planform:
     """A wing planform: chord as a function of the position along the span.
@@ -99,8 +134,7 @@ class Planform:
                     pitch_axis: float = 0.25) -> Planform:
         """Constant chord ``chord`` (m) over ``span`` (m)."""
         c = _positive("chord", chord)
-        return cls(span, lambda eta: np.full(np.shape(eta), c), root_offset, pitch_axis,
-                   "rectangular", {"chord": c})
+        return cls(span, _ConstantChord(c), root_offset, pitch_axis, "rectangular", {"chord": c})
 
     @classmethod
     def elliptic(cls, span: float, mean_chord: float, root_offset: float = 0.0,
@@ -111,8 +145,7 @@ class Planform:
         """
         cbar = _positive("mean_chord", mean_chord)
         c0 = 4.0 * cbar / np.pi
-        return cls(span, lambda eta: c0 * np.sqrt(np.clip(1.0 - np.asarray(eta) ** 2, 0.0, None)),
-                   root_offset, pitch_axis, "elliptic", {"mean_chord": cbar})
+        return cls(span, _EllipticChord(float(c0)), root_offset, pitch_axis, "elliptic", {"mean_chord": cbar})
 
     @classmethod
     def beta(cls, span: float, mean_chord: float, r1_hat: float, r2_hat: float | None = None,
@@ -146,14 +179,7 @@ class Planform:
         nu = r1 * (1.0 - r1) / (r2 * r2 - r1 * r1) - 1.0
         p, q = r1 * nu, (1.0 - r1) * nu
         norm = cbar / special.beta(p, q)
-
-        def chord(eta: NDArray) -> NDArray:
-            e = np.clip(np.asarray(eta, dtype=float), 0.0, 1.0)
-            with np.errstate(divide="ignore", invalid="ignore"):
-                out = norm * e ** (p - 1.0) * (1.0 - e) ** (q - 1.0)
-            return np.where(np.isfinite(out), out, 0.0)
-
-        return cls(span, chord, root_offset, pitch_axis, "beta",
+        return cls(span, _BetaChord(float(norm), float(p), float(q)), root_offset, pitch_axis, "beta",
                    {"mean_chord": cbar, "r1_hat": r1, "r2_hat": r2, "p": p, "q": q})
 
     @classmethod

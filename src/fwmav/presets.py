@@ -62,6 +62,12 @@ class Preset:
     aero: Any = None
     body_angle: float = 0.0
 
+    def __repr__(self) -> str:
+        aero = type(self.aero).__name__ if self.aero is not None else "vacuum"
+        return (f"Preset({self.name!r}: {self.description[:80]}{'...' if len(self.description) > 80 else ''}; "
+                f"{self.frequency:g} Hz, {float(np.max(self.vehicle.total_mass)):.4g} kg, {aero}, "
+                f"{len(self.sources)} cited values)")
+
     @property
     def initial_attitude(self) -> np.ndarray:
         """Body -> inertial rotation of the hover attitude (nose up by ``body_angle``)."""

@@ -149,6 +149,14 @@ class Trajectory:
     def __len__(self) -> int:
         return int(self.t.shape[0])
 
+    def __repr__(self) -> str:
+        span = f"t = {self.t[0]:.6g} .. {self.t[-1]:.6g} s" if len(self) else "no samples"
+        batch = self.states.batch_shape[1:]
+        state = {0: "success", 1: "terminal event", -1: "failed"}.get(self.status, str(self.status))
+        aero = type(self.aero).__name__ if self.aero is not None else "none"
+        return (f"Trajectory({len(self)} samples, {span}, batch {batch}, {self.mode}-driven, {self.method}, "
+                f"{self.n_steps} steps, {state}, {self.path} path, aero {aero})")
+
     @property
     def success(self) -> bool:
         """True unless the run failed (``status >= 0``), as in ``scipy.integrate.solve_ivp``."""

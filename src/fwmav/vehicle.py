@@ -174,6 +174,15 @@ class Vehicle:
         except ValueError as exc:
             raise ValueError(f"vehicle parameters have incompatible batch shapes: {exc}") from None
 
+    def __repr__(self) -> str:
+        a = self.arrays
+        pf = self.wing.planform
+        shape = f", planform {pf.name} (span {pf.span:.4g} m)" if pf is not None else ""
+        mass = np.asarray(a.total_mass)
+        m = f"{float(mass):.4g} kg" if mass.ndim == 0 else f"{mass.min():.4g}..{mass.max():.4g} kg"
+        return (f"Vehicle(total mass {m}, wing mass {float(np.max(a.wing_mass)):.3g} kg{shape}, "
+                f"batch {self.batch_shape})")
+
     @property
     def wings(self) -> tuple[Wing, Wing]:
         """``(left, right)``."""

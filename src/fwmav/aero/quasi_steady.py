@@ -75,17 +75,28 @@ _SIDE = np.array([1.0, -1.0])  # span axis along +y (left) / -y (right), wing fr
 _TINY = np.finfo(float).tiny
 
 
-def _checked_cop(user: Callable[[NDArray], NDArray]) -> Callable[[NDArray], NDArray]:
+@dataclass(frozen=True)
+class _CheckedCop:
     """A user's centre-of-pressure law, its output checked on every call (fractions of chord in [0, 1])."""
 
-    def cop(alpha: NDArray) -> NDArray:
-        x = np.asarray(user(alpha), dtype=float)
+    user: Callable[[NDArray], NDArray]
+
+    def __call__(self, alpha: NDArray) -> NDArray:
+        x = np.asarray(self.user(alpha), dtype=float)
         if not np.all((x >= 0.0) & (x <= 1.0)):  # also false for NaN
             bad = x[~((x >= 0.0) & (x <= 1.0))].ravel()[:3]
             raise ValueError(f"center_of_pressure(alpha) must return fractions of chord in [0, 1], got {bad}")
         return x
 
-    return cop
+
+@dataclass(frozen=True)
+class _FixedCop:
+    """A constant centre of pressure (fraction of chord)."""
+
+    fraction: float
+
+    def __call__(self, alpha: NDArray) -> NDArray:
+        return np.full(np.shape(alpha), self.fraction)
 
 
 @kernel
@@ -317,12 +328,12 @@ class QuasiSteady:
                                  "fraction of chord, or a callable(alpha)")
             fn: Callable[[NDArray], NDArray] = whitney_wood_cop
         elif callable(cop):
-            fn = _checked_cop(cop)
+            fn = _CheckedCop(cop)
         else:
             frac = val.real_scalar("center_of_pressure", cop)
             if not 0.0 <= frac <= 1.0:
                 raise ValueError(f"center_of_pressure must be in [0, 1], got {frac}")
-            fn = lambda alpha: np.full(np.shape(alpha), frac)  # noqa: E731
+            fn = _FixedCop(frac)
         object.__setattr__(self, "_cop", fn)
         for k in ("rotational_coefficient", "rotational_damping"):
             v = getattr(self, k)
