@@ -45,23 +45,37 @@ def plan(prob: Any, adaptive: bool, t_eval: Any = None, events: Any = None) -> t
         return None, reason
     if callable(prob.torques):
         return None, "wing_torques is a user callable (t, state)"
-    if prob.aero is not None:
-        from .aero.quasi_steady import QuasiSteady
-
-        if type(prob.aero) is not QuasiSteady:
-            return None, f"the aerodynamic model {type(prob.aero).__name__} is user code"
+    why = compilable_aero(prob.aero)
+    if why is not None:
+        return None, why
     if adaptive:
         if prob.shape_mode:
             return None, "an adaptive shape-driven run evaluates the wing motion at stage times not known ahead"
-        if t_eval is not None or (events is not None and events != []):
+        if t_eval is not None or events:
             return None, "t_eval and events use the dense output of the NumPy solver"
     be = _jit.backend()
     if be is None:
         return None, _jit.unavailable_reason()
-    why = be.compilable_aero(prob.aero)
-    if why is not None:
-        return None, why
     return be, None
+
+
+def compilable_aero(aero: Any) -> str | None:
+    """Why ``aero`` cannot run compiled (``None`` if it can): only built-in models, laws and constant wind."""
+    if aero is None:
+        return None
+    from .aero import coefficients as co
+    from .aero.quasi_steady import QuasiSteady
+
+    if type(aero) is not QuasiSteady:
+        return f"the aerodynamic model {type(aero).__name__} is user code"
+    if type(aero._coef) not in (co.Dickinson1999, co.SinusoidalCoefficients):
+        return f"coefficient set {type(aero._coef).__name__} is user code"
+    cop = aero.center_of_pressure
+    if callable(cop) and not isinstance(cop, str):
+        return "the centre-of-pressure law is a user callable"
+    if callable(aero.wind):
+        return "the wind is a user callable wind(t, x)"
+    return None
 
 
 class _Packed:
@@ -74,7 +88,6 @@ class _Packed:
         tau = np.zeros((1, 6)) if prob.torques is None else np.broadcast_to(
             np.asarray(prob.torques, dtype=float), prob.batch + (2, 3)).reshape(-1, 6)
         self.tau = np.array(tau, dtype=float, order="C")  # (writable copies: one compiled signature)
-        self.P = np.array(self.P, dtype=float, order="C")
         self.ap, self.elem = be.pack_aero(prob.aero, prob.vehicle)
         self.A, self.b, self.c, self.e, self.cg = be.pack_tableau(tab)
 
@@ -102,7 +115,7 @@ def _tabulate(prob: Any, times: NDArray) -> NDArray:
 
     Raises ``fwmav.simulation.CallableError`` (bad output) or any exception of the callable.
     """
-    from .simulation import CallableError, _user
+    from .simulation import CallableError, _check_rotations, _user
 
     kin = prob.kin
     batch = prob.batch
@@ -121,9 +134,7 @@ def _tabulate(prob: Any, times: NDArray) -> NDArray:
             raise CallableError("kinematics", f"tabulate(t) returned bad output ({exc})") from exc
         if not (np.isfinite(Q).all() and np.isfinite(Om).all() and np.isfinite(dOm).all()):
             raise CallableError("kinematics", "returned non-finite values")
-        err = float(np.abs(np.swapaxes(Q, -1, -2) @ Q - np.eye(3)).max()) if Q.size else 0.0
-        if err > 1e-9 or (Q.size and float(np.linalg.det(Q).min()) < 0.0):
-            raise CallableError("kinematics", f"returned a Q that is not a rotation (max |Q^T Q - I| = {err:.3e})")
+        _check_rotations(Q)
     else:
         outs = [prob.kinematics(float(t)) for t in times]  # checked, and cached like the NumPy path
         shapes = {o[0].shape for o in outs}
@@ -278,7 +289,7 @@ def run_adaptive(be: Any, prob: Any, tab: Any, rots: NDArray, y: NDArray, durati
         control[11] = 0
         try:
             m = be.adaptive_steps(False, False, pk.P, pk.tau, pk.ap, pk.elem, prob.g, rot, vec, control, pk.A, pk.b,
-                                  pk.c, pk.e, tab.order, tab.fsal, save_every, out_t, out_rot, out_vec, K0, L0)
+                                  pk.e, tab.order, tab.fsal, save_every, out_t, out_rot, out_vec, K0, L0)
         except (ZeroDivisionError, OverflowError, FloatingPointError):  # a singular mass matrix
             m = int(control[11])
             control[9] = 4

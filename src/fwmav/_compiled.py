@@ -98,30 +98,13 @@ def pack_constants(c: dyn.Constants, batch: tuple[int, ...]) -> np.ndarray:
     if all(a.ndim == 0 for a in arrays):
         return np.array([arrays], dtype=float).reshape(1, N_CONST)
     full = np.stack(np.broadcast_arrays(*arrays), axis=-1)
-    return np.ascontiguousarray(np.broadcast_to(full, batch + (N_CONST,)).reshape(-1, N_CONST))
+    return np.array(np.broadcast_to(full, batch + (N_CONST,)).reshape(-1, N_CONST), order="C")  # writable
 
 
 #: Codes of the built-in coefficient sets and centre-of-pressure laws in :func:`pack_aero`.
 COEF_DICKINSON, COEF_SIN2 = 0.0, 1.0
 COP_WHITNEY_WOOD, COP_FIXED = 0.0, 1.0
 N_AERO = 16
-
-
-def compilable_aero(aero: Any) -> str | None:
-    """Why ``aero`` cannot run compiled (``None`` if it can)."""
-    if aero is None:
-        return None
-    if type(aero) is not qs.QuasiSteady:
-        return f"aerodynamic model {type(aero).__name__} is user code"
-    coef = aero._coef
-    if type(coef) not in (co.Dickinson1999, co.SinusoidalCoefficients):
-        return f"coefficient set {type(coef).__name__} is user code"
-    cop = aero.center_of_pressure
-    if callable(cop) and not isinstance(cop, str):
-        return "the centre-of-pressure law is a user callable"
-    if callable(aero.wind):
-        return "the wind is a user callable wind(t, x)"
-    return None
 
 
 def pack_aero(aero: Any, vehicle: Any) -> tuple[np.ndarray, np.ndarray]:
@@ -509,7 +492,7 @@ def _norm(atol: float, rtol: float, rot_part: Any, vec_part: Any, scale: Any) ->
 
 @njit(cache=_CACHE, fastmath=FASTMATH)
 def adaptive_steps(shape: bool, cg: bool, P: Any, tau: Any, ap: Any, elem: Any, g: float, rot: Any, vec: Any,
-                   control: Any, A: Any, Bw: Any, Cw: Any, E: Any, order: int, fsal: bool, save_every: int,
+                   control: Any, A: Any, Bw: Any, E: Any, order: int, fsal: bool, save_every: int,
                    out_t: Any, out_rot: Any, out_vec: Any, K0: Any, L0: Any) -> int:
     """Adaptive RKMK steps of a torque-driven batch sharing one step (the rules of ``AdaptiveLieSolver``).
 

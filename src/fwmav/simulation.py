@@ -384,15 +384,22 @@ def _check_kinematics(value: Any, batch: tuple[int, ...]) -> tuple[NDArray, NDAr
     Om = _checked_array("kinematics", value[1], ((2, 3), batch + (2, 3)), "Omega")
     dOm = _checked_array("kinematics", value[2], ((2, 3), batch + (2, 3)), "Omega_dot")
     # rotations: orthonormal and det = +1, to 1e-9 like State (floats for one vehicle: cheaper than NumPy)
-    if Q.shape == (2, 3, 3):
+    _check_rotations(Q)
+    return np.array(Q), np.array(Om), np.array(dOm)  # copies: a reused buffer stays safe in the cache
+
+
+def _check_rotations(Q: NDArray) -> None:
+    """Wing rotations ``(..., 3, 3)`` from kinematics: orthonormal with det = +1 to 1e-9, like State."""
+    if Q.shape == (2, 3, 3):  # one vehicle at one time: floats are cheaper than NumPy
         err, det = _rotation_error(Q.ravel().tolist())
+    elif Q.size == 0:
+        return
     else:
         err = float(np.abs(np.swapaxes(Q, -1, -2) @ Q - np.eye(3)).max())
         det = float(np.linalg.det(Q).min())
     if err > 1e-9 or det < 0.0:
         raise CallableError("kinematics", f"returned a Q that is not a rotation (max |Q^T Q - I| = {err:.3e}, "
                             f"{'a reflection, ' if det < 0 else ''}det = {det:+.6f})")
-    return np.array(Q), np.array(Om), np.array(dOm)  # copies: a reused buffer stays safe in the cache
 
 
 def _rotation_error(q: list) -> tuple[float, float]:
@@ -562,8 +569,8 @@ def simulate(vehicle: Vehicle, state0: State, duration: float, dt: float, *,
 class _Squeezed:
     """Kinematics of a batch of one, with the batch axes dropped (so that the run takes the float path)."""
 
-    def __init__(self, kinematics: Callable, n: int) -> None:
-        self.kinematics, self.n = kinematics, n
+    def __init__(self, kinematics: Callable) -> None:
+        self.kinematics = kinematics
         if callable(getattr(kinematics, "tabulate", None)):
             self.tabulate = self._tabulate
 
@@ -609,7 +616,7 @@ def _batch_of_one(vehicle: Any, state0: Any, wing_torques: Any, kinematics: Any,
             inspect.signature(kinematics).bind(None)
         except (TypeError, ValueError):
             return None
-        kin1 = _Squeezed(kinematics, len(batch))
+        kin1 = _Squeezed(kinematics)
     torques1 = wing_torques
     if wing_torques is not None:
         tq = np.asarray(wing_torques)
