@@ -40,6 +40,25 @@ def timings(fn: Callable[[], object], repeats: int = REPEATS) -> tuple[float, fl
     return min(ts), statistics.median(ts)
 
 
+def paired_ratios(fn: Callable[[], object], ref: Callable[[], object],
+                  repeats: int = REPEATS) -> tuple[tuple[float, float], tuple[float, float]]:
+    """(min, median) wall time of ``fn`` and (min, median) of the ratios ``fn / ref``, the two run in
+    alternation (``ref``, ``fn``, ``ref``, ``fn``, ...) after one warm-up each, so that each ratio compares
+    runs made moments apart (the machine's speed drifts by tens of per cent between seconds)."""
+    fn()
+    ref()
+    ts, ratios = [], []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        ref()
+        t1 = time.perf_counter()
+        fn()
+        t2 = time.perf_counter()
+        ts.append(t2 - t1)
+        ratios.append((t2 - t1) / (t1 - t0))
+    return (min(ts), statistics.median(ts)), (min(ratios), statistics.median(ratios))
+
+
 def on(path: str, fn: Callable[[], object]) -> Callable[[], object]:
     """``fn`` run with the compiled path on (``"compiled"``) or off (``"numpy"``)."""
 
@@ -180,13 +199,14 @@ def batched_aero(N: int, steps: int) -> list[dict]:
         if path == "compiled":
             _threads(1)
         n = steps if path == "compiled" else max(2, steps // 5)
-        base = timings(on(path, lambda n=n: fw.simulate(pre.vehicle, st, n * dt, dt, kinematics=pre.kinematics,
-                                                        save_every=n)))
-        aero = timings(on(path, lambda n=n: fw.simulate(pre.vehicle, st, n * dt, dt, kinematics=pre.kinematics,
-                                                        aero=qs, save_every=n)))
+        aero, ratio = paired_ratios(
+            on(path, lambda n=n: fw.simulate(pre.vehicle, st, n * dt, dt, kinematics=pre.kinematics, aero=qs,
+                                             save_every=n)),
+            on(path, lambda n=n: fw.simulate(pre.vehicle, st, n * dt, dt, kinematics=pre.kinematics,
+                                             save_every=n)))
         rows.append({"case": f"batch N={N} shape-driven, aero / no aero [{path}]",
                      "min_us": 1e6 * aero[0] / (N * n), "median_us": 1e6 * aero[1] / (N * n),
-                     "ratio_min": aero[0] / base[0], "ratio_median": aero[1] / base[1]})
+                     "ratio_min": ratio[0], "ratio_median": ratio[1]})
     _threads(os.cpu_count() or 1)
     return rows
 

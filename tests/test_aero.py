@@ -382,3 +382,24 @@ def test_compiled_attack_angle_polynomial_matches_arctan():
     cheb = np.polynomial.Chebyshev.fit(s, np.arctan(np.sqrt(z)) / np.sqrt(z), n - 1, domain=[-1, 1])
     mono = np.polynomial.Chebyshev(cheb.coef, domain=[0, b]).convert(kind=np.polynomial.Polynomial).coef
     np.testing.assert_allclose(mono, _ATAN_G, rtol=1e-9, atol=1e-12)
+
+
+def test_compiled_dickinson_polynomials_match_numpy():
+    """The library-call-free sine and cosine of the compiled strip loop (run here as plain Python) agree
+    with numpy.sin/cos to a few ulp over their whole stated domain; the Dickinson (1999) coefficients built
+    on them agree with the NumPy ones over every angle of attack, down to C_L's minimum 0.027 at alpha = 0
+    where the cancellation 0.225 - 0.198 costs about 3 decimal digits."""
+    from fwmav.aero import coefficients as co
+
+    theta = np.concatenate([np.linspace(-0.31, 3.45, 20001), [np.pi / 2, 0.0, np.pi]])
+    sin_got = np.array([co._sin_mid(float(x)) for x in theta])
+    cos_got = np.array([co._cos_mid(float(x)) for x in theta])
+    assert np.max(np.abs(sin_got - np.sin(theta))) <= 4 * np.finfo(float).eps
+    assert np.max(np.abs(cos_got - np.cos(theta))) <= 4 * np.finfo(float).eps
+    alpha = np.concatenate([np.linspace(0.0, np.pi / 2, 20001), [1e-300]])
+    for poly, ref in ((co._dickinson1999_lift_float, co.dickinson1999_lift),
+                      (co._dickinson1999_drag_float, co.dickinson1999_drag)):
+        got = np.array([poly(float(a)) for a in alpha])
+        np.testing.assert_allclose(got, ref(alpha), rtol=3e-14, atol=0)
+    # the series are the Taylor coefficients of cos and sin (a wrong sign or factorial shows here)
+    assert co._COS_SERIES[:3] == (1.0, -0.5, 1 / 24) and co._SIN_SERIES[:3] == (1.0, -1 / 6, 1 / 120)

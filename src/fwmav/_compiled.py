@@ -53,12 +53,18 @@ def _typer(impl: Any) -> Any:
 #: Not ``nnan``/``ninf``: a non-finite state must stay visible to the checks of the loops.
 FASTMATH = {"contract", "reassoc", "arcp"}
 
+#: Compiler options of every compiled function. ``error_model="numpy"``: a float division by zero gives
+#: inf/NaN as in NumPy (caught by the loops' finiteness checks) instead of raising ZeroDivisionError; the
+#: check and branch numba inserts before each division otherwise keep LLVM from vectorizing the strip loop
+#: (measured 22 -> 7 ns per strip, benchmarks/bench_compiled.py).
+OPTIONS: dict[str, Any] = {"fastmath": FASTMATH, "error_model": "numpy"}
+
 
 def _register() -> None:
     for fn in _jit._KERNELS:
-        register_jitable(fastmath=FASTMATH)(fn)
+        register_jitable(**OPTIONS)(fn)
     for py, impl in _jit._COMPILED_AS:
-        overload(py, strict=False, jit_options={"fastmath": FASTMATH})(_typer(impl))
+        overload(py, strict=False, jit_options=OPTIONS)(_typer(impl))
 
 
 _register()
@@ -108,12 +114,13 @@ N_AERO = 16
 
 
 def pack_aero(aero: Any, vehicle: Any) -> tuple[np.ndarray, np.ndarray]:
-    """The quasi-steady model as parameters ``(N_AERO,)`` and strip data ``(2, n, 4)``: ``s r, c, dr, x0``."""
+    """The quasi-steady model as parameters ``(N_AERO,)`` and strip data ``(2, 4, n)``: rows ``s r, c, dr, x0``
+    per wing (one contiguous row per quantity, so the strip loop reads them as vectors)."""
     p = np.zeros(N_AERO)
     if aero is None:
-        return p, np.zeros((2, 1, 4))
+        return p, np.zeros((2, 4, 1))
     g = aero._geometry(vehicle)
-    elem = np.stack([g["p"][..., 1], g["c"], g["dr"], np.broadcast_to(g["x0"], g["c"].shape)], axis=-1)
+    elem = np.stack([g["p"][..., 1], g["c"], g["dr"], np.broadcast_to(g["x0"], g["c"].shape)], axis=1)
     coef = aero._coef
     p[0] = 1.0
     p[1] = aero.air_density
@@ -146,28 +153,28 @@ def pack_tableau(tab: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarr
 # --------------------------------------------------------------------------- unpacking (compiled)
 
 
-@register_jitable(fastmath=FASTMATH)
+@register_jitable(**OPTIONS)
 def _c3(p: Any, o: int) -> tuple:
     return (p[o], p[o + 1], p[o + 2])
 
 
-@register_jitable(fastmath=FASTMATH)
+@register_jitable(**OPTIONS)
 def _c9(p: Any, o: int) -> tuple:
     return (p[o], p[o + 1], p[o + 2], p[o + 3], p[o + 4], p[o + 5], p[o + 6], p[o + 7], p[o + 8])
 
 
-@register_jitable(fastmath=FASTMATH)
+@register_jitable(**OPTIONS)
 def _wing(p: Any, o: int) -> dyn.WingRows:
     return dyn.WingRows(_c9(p, o), _c9(p, o + 9), _c9(p, o + 18), _c9(p, o + 27), _c9(p, o + 36),
                         _c9(p, o + 45), _c9(p, o + 54), _c3(p, o + 63), _c3(p, o + 66), p[o + 69])
 
 
-@njit(cache=_CACHE, fastmath=FASTMATH)
+@njit(cache=_CACHE, **OPTIONS)
 def _constants(p: Any) -> dyn.Constants:
     return dyn.Constants(p[0], _c9(p, 1), _wing(p, 10), _wing(p, 80))
 
 
-@register_jitable(fastmath=FASTMATH)
+@register_jitable(**OPTIONS)
 def _put3(a: Any, o: int, x: tuple) -> None:
     a[o], a[o + 1], a[o + 2] = x[0], x[1], x[2]
 
@@ -175,49 +182,77 @@ def _put3(a: Any, o: int, x: tuple) -> None:
 # --------------------------------------------------------------------------- quasi-steady strip loop
 
 
-@register_jitable(fastmath=FASTMATH)
+def _strip_sums_for(sin2: bool) -> Any:
+    """The strip loop for one coefficient family (``sin2``: the sin 2-alpha family, else Dickinson 1999).
+
+    ``sin2`` is a constant of the compiled loop, so each of the two loops holds only its family's formulas
+    (LLVM vectorizes the loop over the strips; with a run-time switch it if-converts and computes both).
+    """
+
+    @register_jitable(**OPTIONS)
+    def strip_sums(ap: Any, elem: Any, u: tuple, ang: tuple, wind: tuple) -> tuple:
+        """Force ``(F_x, F_z)`` and moment ``(m_x, m_y, m_z)`` of one wing's strips (wing frame)."""
+        # the model's switches read once, before the loop
+        rho, A, B, C = ap[1], ap[3], ap[4], ap[5]
+        whitney_wood, cop_fixed = ap[6] == COP_WHITNEY_WOOD, ap[7]
+        rotational, C_rot_given, C_rot_value = ap[8] != 0.0, ap[9] != 0.0, ap[10]
+        damping, C_rd = ap[11] != 0.0, ap[12]
+        psi_dot = -ang[1]
+        Fx_sum = Fz_sum = mx = my = mz = 0.0
+        srs, cs, drs, x0s = elem[0], elem[1], elem[2], elem[3]
+        for j in range(srs.shape[0]):
+            sr, c, dr, x0 = srs[j], cs[j], drs[j], x0s[j]
+            Ux = u[0] - sr * ang[2] - wind[0]
+            Uz = u[2] + sr * ang[0] - wind[2]
+            ax, az, Umag, alpha = qs.relative_flow(Ux, Uz)
+            sx = qs.leading_edge_sign(Ux)
+            if sin2:
+                inv = 1.0 / max(Umag, qs._TINY)
+                CL, CD = co.sin2alpha_coefficients(A, B, C, az * inv, ax * inv)
+            else:
+                CL, CD = co.dickinson1999_lift(alpha), co.dickinson1999_drag(alpha)
+            cop = qs.whitney_wood_cop(alpha) if whitney_wood else cop_fixed
+            x_cp = qs.pressure_centre(x0, sx, cop, c)
+            q = (0.5 * rho) * (c * dr) * Umag
+            lift_x, lift_z, drag_x, drag_z = qs.translational_forces(q, CL, CD, Ux, Uz, sx)
+            Fx, Fz = lift_x + drag_x, lift_z + drag_z
+            if rotational:
+                C_rot = C_rot_value if C_rot_given else math.pi * (0.75 - x0)
+                Fz += qs.rotational_force(rho, C_rot, c, dr, Umag, psi_dot, sx)
+            Fx_sum += Fx
+            Fz_sum += Fz
+            mx += sr * Fz
+            my -= x_cp * Fz
+            mz -= sr * Fx
+            if damping:
+                fn, couple = qs.rotational_damping(rho, C_rd, psi_dot, c, dr, x0)
+                Fz_sum += fn
+                mx += sr * fn
+                my += couple
+        return Fx_sum, Fz_sum, mx, my, mz
+
+    return strip_sums
+
+
+_strip_sums_sin2 = _strip_sums_for(True)
+_strip_sums_dickinson = _strip_sums_for(False)
+
+
+@register_jitable(**OPTIONS)
 def _wing_loads(ap: Any, elem: Any, w: dyn.WingRows, Q: tuple, R: tuple, v: tuple, omega: tuple,
                 Omega: tuple) -> tuple[tuple, tuple]:
     """One wing's quasi-steady force and hinge moment (wing frame), summed over its strips."""
     u, w_torso = dyn.wing_twist(w.hinge, Q, v, omega)
     ang = R_.add(w_torso, Omega)
     wind = R_.mtv(Q, R_.mtv(R, (ap[13], ap[14], ap[15])))
-    rho = ap[1]
-    psi_dot = -ang[1]
-    Fx_sum = Fz_sum = mx = my = mz = 0.0
-    for j in range(elem.shape[0]):
-        sr, c, dr, x0 = elem[j, 0], elem[j, 1], elem[j, 2], elem[j, 3]
-        Ux = u[0] - sr * ang[2] - wind[0]
-        Uz = u[2] + sr * ang[0] - wind[2]
-        ax, az, Umag, alpha = qs.relative_flow(Ux, Uz)
-        sx = qs.leading_edge_sign(Ux)
-        if ap[2] == COEF_SIN2:
-            inv = 1.0 / max(Umag, qs._TINY)
-            CL, CD = co.sin2alpha_coefficients(ap[3], ap[4], ap[5], az * inv, ax * inv)
-        else:
-            CL, CD = co.dickinson1999_lift(alpha), co.dickinson1999_drag(alpha)
-        cop = qs.whitney_wood_cop(alpha) if ap[6] == COP_WHITNEY_WOOD else ap[7]
-        x_cp = qs.pressure_centre(x0, sx, cop, c)
-        q = (0.5 * rho) * (c * dr) * Umag
-        lift_x, lift_z, drag_x, drag_z = qs.translational_forces(q, CL, CD, Ux, Uz, sx)
-        Fx, Fz = lift_x + drag_x, lift_z + drag_z
-        if ap[8] != 0.0:
-            C_rot = ap[10] if ap[9] != 0.0 else math.pi * (0.75 - x0)
-            Fz += qs.rotational_force(rho, C_rot, c, dr, Umag, psi_dot, sx)
-        Fx_sum += Fx
-        Fz_sum += Fz
-        mx += sr * Fz
-        my -= x_cp * Fz
-        mz -= sr * Fx
-        if ap[11] != 0.0:
-            fn, couple = qs.rotational_damping(rho, ap[12], psi_dot, c, dr, x0)
-            Fz_sum += fn
-            mx += sr * fn
-            my += couple
-    return (Fx_sum, 0.0, Fz_sum), (mx, my, mz)
+    if ap[2] == COEF_SIN2:
+        Fx, Fz, mx, my, mz = _strip_sums_sin2(ap, elem, u, ang, wind)
+    else:
+        Fx, Fz, mx, my, mz = _strip_sums_dickinson(ap, elem, u, ang, wind)
+    return (Fx, 0.0, Fz), (mx, my, mz)
 
 
-@register_jitable(fastmath=FASTMATH)
+@register_jitable(**OPTIONS)
 def _quasi_steady(ap: Any, elem: Any, c: dyn.Constants, R: tuple, QL: tuple, QR: tuple, v: tuple,
                   omega: tuple, OmL: tuple, OmR: tuple) -> tuple[tuple, tuple]:
     """The quasi-steady generalized force: torso rows (6) and hinge moments (6), as ``generalized_force``."""
@@ -231,7 +266,7 @@ def _quasi_steady(ap: Any, elem: Any, c: dyn.Constants, R: tuple, QL: tuple, QR:
 # --------------------------------------------------------------------------- the vector field
 
 
-@register_jitable(fastmath=FASTMATH)
+@register_jitable(**OPTIONS)
 def _field(shape: bool, c: dyn.Constants, tau: Any, ap: Any, elem: Any, g: float, rot: Any, vec: Any,
            kin: Any, rates: Any, dy: Any, wt: Any) -> None:
     """The Lie system of one vehicle: ``rates (k, 3)``, ``dy (n,)`` at ``rot (k, 9)``, ``vec (n,)``.
@@ -269,7 +304,7 @@ def _field(shape: bool, c: dyn.Constants, tau: Any, ap: Any, elem: Any, g: float
 # --------------------------------------------------------------------------- Lie-group steps
 
 
-@njit(cache=_CACHE, fastmath=FASTMATH)
+@njit(cache=_CACHE, **OPTIONS)
 def _exp_right(out: Any, rot: Any, sigma: Any, scale: float) -> None:
     """``out_j = rot_j exp(hat(scale sigma_j))`` for each rotation row ``j``."""
     for j in range(rot.shape[0]):
@@ -279,7 +314,7 @@ def _exp_right(out: Any, rot: Any, sigma: Any, scale: float) -> None:
             out[j, e] = M[e]
 
 
-@njit(cache=_CACHE, fastmath=FASTMATH)
+@njit(cache=_CACHE, **OPTIONS)
 def _stages(shape: bool, c: dyn.Constants, tau: Any, ap: Any, elem: Any, g: float, h: float, rot: Any,
             vec: Any, A: Any, cg: bool, kin: Any, K: Any, L: Any, first: int, upto: int, rs: Any, ys: Any,
             sig: Any, rates: Any, wt: Any, wt0: Any) -> None:
@@ -318,7 +353,7 @@ def _stages(shape: bool, c: dyn.Constants, tau: Any, ap: Any, elem: Any, g: floa
                 _put3(K[i, r], 0, J)
 
 
-@njit(cache=_CACHE, fastmath=FASTMATH)
+@njit(cache=_CACHE, **OPTIONS)
 def _advance(h: float, rot: Any, vec: Any, Bw: Any, cg: bool, K: Any, L: Any, new_rot: Any, new_vec: Any,
              sig: Any) -> None:
     """The new point ``R exp(h sum_j b_j K_j)`` (RKMK) or ``R prod_j exp(h b_j K_j)`` (CG), ``y + h sum b_j L_j``.
@@ -341,7 +376,7 @@ def _advance(h: float, rot: Any, vec: Any, Bw: Any, cg: bool, K: Any, L: Any, ne
         _exp_right(new_rot, rot, sig, 1.0)
 
 
-@njit(cache=_CACHE, fastmath=FASTMATH)
+@njit(cache=_CACHE, **OPTIONS)
 def _finite(rot: Any, vec: Any) -> bool:
     for x in rot.flat:
         if not math.isfinite(x):
@@ -352,7 +387,7 @@ def _finite(rot: Any, vec: Any) -> bool:
     return True
 
 
-@njit(cache=_CACHE, fastmath=FASTMATH)
+@njit(cache=_CACHE, **OPTIONS)
 def _axpy(y: Any, a: float, x: Any) -> None:
     """``y += a x`` in place, elementwise (no temporary array)."""
     yf, xf = y.reshape(-1), x.reshape(-1)
@@ -363,7 +398,7 @@ def _axpy(y: Any, a: float, x: Any) -> None:
 # --------------------------------------------------------------------------- fixed-step loop
 
 
-@njit(cache=_CACHE, fastmath=FASTMATH)
+@njit(cache=_CACHE, **OPTIONS)
 def _fixed_vehicle(shape: bool, c: dyn.Constants, tb: Any, ap: Any, elem: Any, g: float, r0: Any, y0: Any,
                    times: Any, table: Any, kb: int, rows: Any, end_rows: Any, save_row: Any, A: Any, Bw: Any,
                    cg: bool, out_rot: Any, out_vec: Any, out_wt: Any) -> int:
@@ -410,7 +445,7 @@ def _fixed_vehicle(shape: bool, c: dyn.Constants, tb: Any, ap: Any, elem: Any, g
     return -1
 
 
-@njit(cache=_CACHE, fastmath=FASTMATH)
+@njit(cache=_CACHE, **OPTIONS)
 def _fixed_one(b: int, shape: bool, P: Any, tau: Any, ap: Any, elem: Any, g: float, rot: Any, vec: Any,
                times: Any, table: Any, rows: Any, end_rows: Any, save_row: Any, A: Any, Bw: Any, cg: bool,
                out_rot: Any, out_vec: Any, out_wt: Any, failed: Any) -> None:
@@ -424,7 +459,7 @@ def _fixed_one(b: int, shape: bool, P: Any, tau: Any, ap: Any, elem: Any, g: flo
     vec[b] = y0
 
 
-@njit(cache=_CACHE, fastmath=FASTMATH)
+@njit(cache=_CACHE, **OPTIONS)
 def fixed_steps(shape: bool, P: Any, tau: Any, ap: Any, elem: Any, g: float, rot: Any, vec: Any, times: Any,
                 table: Any, rows: Any, end_rows: Any, save_row: Any, A: Any, Bw: Any, cg: bool, out_rot: Any,
                 out_vec: Any, out_wt: Any, failed: Any) -> None:
@@ -439,7 +474,7 @@ def fixed_steps(shape: bool, P: Any, tau: Any, ap: Any, elem: Any, g: float, rot
                    out_rot, out_vec, out_wt, failed)
 
 
-@njit(cache=_CACHE, parallel=True, fastmath=FASTMATH)
+@njit(cache=_CACHE, parallel=True, **OPTIONS)
 def fixed_steps_parallel(shape: bool, P: Any, tau: Any, ap: Any, elem: Any, g: float, rot: Any, vec: Any,
                          times: Any, table: Any, rows: Any, end_rows: Any, save_row: Any, A: Any, Bw: Any, cg: bool,
                          out_rot: Any, out_vec: Any, out_wt: Any, failed: Any) -> None:
@@ -451,7 +486,7 @@ def fixed_steps_parallel(shape: bool, P: Any, tau: Any, ap: Any, elem: Any, g: f
                    out_rot, out_vec, out_wt, failed)
 
 
-@njit(cache=_CACHE, fastmath=FASTMATH)
+@njit(cache=_CACHE, **OPTIONS)
 def evaluate(shape: bool, P: Any, tau: Any, ap: Any, elem: Any, g: float, rot: Any, vec: Any, kin: Any,
              rates: Any, dy: Any, wt: Any) -> None:
     """The vector field of every vehicle at one time: ``rates (B, k, 3)``, ``dy (B, n)``, ``wt (B, 6)``."""
@@ -471,7 +506,7 @@ def evaluate(shape: bool, P: Any, tau: Any, ap: Any, elem: Any, g: float, rot: A
 # --------------------------------------------------------------------------- adaptive loop
 
 
-@njit(cache=_CACHE, fastmath=FASTMATH)
+@njit(cache=_CACHE, **OPTIONS)
 def _scale(atol: float, rtol: float, y_old: Any, y_new: Any) -> Any:
     """``atol + rtol max(|y_old|, |y_new|)``; with ``atol = 0`` floored at ``rtol`` times the largest component."""
     mag = np.maximum(np.abs(y_old), np.abs(y_new))
@@ -482,7 +517,7 @@ def _scale(atol: float, rtol: float, y_old: Any, y_new: Any) -> Any:
     return out
 
 
-@njit(cache=_CACHE, fastmath=FASTMATH)
+@njit(cache=_CACHE, **OPTIONS)
 def _norm(atol: float, rtol: float, rot_part: Any, vec_part: Any, scale: Any) -> float:
     """RMS over the components of ``rot_part / (atol + rtol)`` and ``vec_part / scale``."""
     r = rot_part / (atol + rtol)
@@ -490,7 +525,7 @@ def _norm(atol: float, rtol: float, rot_part: Any, vec_part: Any, scale: Any) ->
     return math.sqrt((np.sum(r * r) + np.sum(v * v)) / (rot_part.size + vec_part.size))
 
 
-@njit(cache=_CACHE, fastmath=FASTMATH)
+@njit(cache=_CACHE, **OPTIONS)
 def adaptive_steps(shape: bool, cg: bool, P: Any, tau: Any, ap: Any, elem: Any, g: float, rot: Any, vec: Any,
                    control: Any, A: Any, Bw: Any, E: Any, order: int, fsal: bool, save_every: int,
                    out_t: Any, out_rot: Any, out_vec: Any, K0: Any, L0: Any) -> int:

@@ -28,6 +28,7 @@ Published sets
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Protocol, runtime_checkable
 
@@ -35,7 +36,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .. import _validation as val
-from .._jit import kernel
+from .._jit import compiled_as, kernel
 
 __all__ = ["CoefficientSet", "Dickinson1999", "SinusoidalCoefficients", "COEFFICIENT_SETS",
            "get_coefficients"]
@@ -50,16 +51,72 @@ class CoefficientSet(Protocol):
     def drag(self, alpha: NDArray) -> NDArray: ...
 
 
-@kernel
 def dickinson1999_lift(alpha: NDArray) -> NDArray:
-    """``C_L = 0.225 + 1.58 sin(2.13 alpha - 7.20 deg)`` (Dickinson, Lehmann & Sane 1999), alpha in rad."""
+    """``C_L = 0.225 + 1.58 sin(2.13 alpha - 7.20 deg)`` (Dickinson, Lehmann & Sane 1999), alpha in rad.
+
+    NumPy's ``sin`` here; the compiled strip loop uses :func:`_dickinson1999_lift_float` (a polynomial
+    sine, no library call, so that the loop vectorizes).
+    """
     return 0.225 + 1.58 * np.sin(np.deg2rad(2.13 * np.rad2deg(alpha) - 7.20))
 
 
-@kernel
 def dickinson1999_drag(alpha: NDArray) -> NDArray:
-    """``C_D = 1.92 - 1.55 cos(2.04 alpha - 9.82 deg)`` (Dickinson, Lehmann & Sane 1999), alpha in rad."""
+    """``C_D = 1.92 - 1.55 cos(2.04 alpha - 9.82 deg)`` (Dickinson, Lehmann & Sane 1999), alpha in rad.
+
+    NumPy's ``cos`` here; the compiled strip loop uses :func:`_dickinson1999_drag_float`.
+    """
     return 1.92 - 1.55 * np.cos(np.deg2rad(2.04 * np.rad2deg(alpha) - 9.82))
+
+
+# sin and cos of an angle in [pi/2 - 1.88, pi/2 + 1.88] = [-0.31, 3.45] without a library call (libm's
+# scalar sin/cos are opaque calls that keep the compiled strip loop from vectorizing): with y = theta - pi/2,
+# sin(theta) = cos(y) = C(y^2) and cos(theta) = -sin(y) = -y S(y^2), C and S the Taylor series of cos(sqrt z)
+# and sin(sqrt z)/sqrt z to degree 12 in z. For y^2 <= 3.54 the first omitted terms are below
+# 3.54^13/26! = 4e-20 and 3.54^13/27! = 2e-21, so rounding (a few ulp absolute) is all the error
+# (tests/test_aero.py checks against numpy.sin/cos). The Dickinson angles stay inside: for alpha in
+# [0, pi/2], 2.13 alpha - 7.20 deg is in [-0.126, 3.221] and 2.04 alpha - 9.82 deg in [-0.172, 3.033].
+# Relative to C_L, whose minimum 0.027 (alpha = 0) is a difference of 0.225 and 0.198, that is <= 2e-14.
+_COS_SERIES = tuple((-1.0) ** k / math.factorial(2 * k) for k in range(13))
+_SIN_SERIES = tuple((-1.0) ** k / math.factorial(2 * k + 1) for k in range(13))
+_HALF_PI = 0.5 * math.pi
+
+
+@kernel
+def _sin_mid(theta: float) -> float:
+    """``sin(theta)`` for theta in [-0.31, 3.45] (see above)."""
+    y = theta - _HALF_PI
+    z = y * y
+    g = _COS_SERIES[12]
+    for k in range(11, -1, -1):
+        g = g * z + _COS_SERIES[k]
+    return g
+
+
+@kernel
+def _cos_mid(theta: float) -> float:
+    """``cos(theta)`` for theta in [-0.31, 3.45] (see above)."""
+    y = theta - _HALF_PI
+    z = y * y
+    g = _SIN_SERIES[12]
+    for k in range(11, -1, -1):
+        g = g * z + _SIN_SERIES[k]
+    return -y * g
+
+
+@kernel
+def _dickinson1999_lift_float(alpha: float) -> float:
+    """:func:`dickinson1999_lift` on a float alpha in [0, pi/2], with :func:`_sin_mid`."""
+    return 0.225 + 1.58 * _sin_mid(np.deg2rad(2.13 * np.rad2deg(alpha) - 7.20))
+
+
+@kernel
+def _dickinson1999_drag_float(alpha: float) -> float:
+    """:func:`dickinson1999_drag` on a float alpha in [0, pi/2], with :func:`_cos_mid`."""
+    return 1.92 - 1.55 * _cos_mid(np.deg2rad(2.04 * np.rad2deg(alpha) - 9.82))
+
+
+compiled_as(dickinson1999_lift, _dickinson1999_lift_float)
+compiled_as(dickinson1999_drag, _dickinson1999_drag_float)
 
 
 @kernel
