@@ -53,18 +53,23 @@ def _typer(impl: Any) -> Any:
 #: Not ``nnan``/``ninf``: a non-finite state must stay visible to the checks of the loops.
 FASTMATH = {"contract", "reassoc", "arcp"}
 
-#: Compiler options of every compiled function. ``error_model="numpy"``: a float division by zero gives
-#: inf/NaN as in NumPy (caught by the loops' finiteness checks) instead of raising ZeroDivisionError; the
-#: check and branch numba inserts before each division otherwise keep LLVM from vectorizing the strip loop
-#: (measured 22 -> 7 ns per strip, benchmarks/bench_compiled.py).
-OPTIONS: dict[str, Any] = {"fastmath": FASTMATH, "error_model": "numpy"}
+#: Compiler options of the compiled functions.
+OPTIONS: dict[str, Any] = {"fastmath": FASTMATH}
+#: ... and of the strip loop and the strip formulas: ``error_model="numpy"``, a float division by zero gives
+#: inf/NaN as in NumPy (caught by the loops' finiteness checks) instead of raising ZeroDivisionError. The
+#: check and branch numba otherwise inserts before each division keep LLVM from vectorizing the loop over
+#: the strips (28 -> 6 ns per strip with the other changes of docs/performance.md); elsewhere the numpy
+#: error model buys nothing and costs compile time.
+STRIP_OPTIONS: dict[str, Any] = {**OPTIONS, "error_model": "numpy"}
+_STRIP_MODULES = ("fwmav.aero.quasi_steady", "fwmav.aero.coefficients")
 
 
 def _register() -> None:
     for fn in _jit._KERNELS:
-        register_jitable(**OPTIONS)(fn)
+        register_jitable(**(STRIP_OPTIONS if fn.__module__ in _STRIP_MODULES else OPTIONS))(fn)
     for py, impl in _jit._COMPILED_AS:
-        overload(py, strict=False, jit_options=OPTIONS)(_typer(impl))
+        opts = STRIP_OPTIONS if impl.__module__ in _STRIP_MODULES else OPTIONS
+        overload(py, strict=False, jit_options=opts)(_typer(impl))
 
 
 _register()
@@ -189,7 +194,7 @@ def _strip_sums_for(sin2: bool) -> Any:
     (LLVM vectorizes the loop over the strips; with a run-time switch it if-converts and computes both).
     """
 
-    @register_jitable(**OPTIONS)
+    @register_jitable(**STRIP_OPTIONS)
     def strip_sums(ap: Any, elem: Any, u: tuple, ang: tuple, wind: tuple) -> tuple:
         """Force ``(F_x, F_z)`` and moment ``(m_x, m_y, m_z)`` of one wing's strips (wing frame)."""
         # the model's switches read once, before the loop

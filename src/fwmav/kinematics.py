@@ -508,6 +508,19 @@ class Flapping:
         """
         return self(np.asarray(t, dtype=float))
 
+    def wing_angles(self, t: ArrayLike) -> NDArray:
+        """The angle laws of both wings at ``t``: ``(*t.shape, 2, 3, 3)`` = wing (left, right), angle
+        (stroke, deviation, pitch), derivative (value, rate, acceleration).
+
+        The right wing's angles are those of its law in the mirrored convention (``left`` when ``right`` is
+        None); mixed-mode runs (:mod:`fwmav.joints`) prescribe the wing angles from these.
+        """
+        t = np.asarray(t, dtype=float)
+        laws = (self.left, self.right or self.left)
+        # WingAngles.angles: 3 angles of (3 derivatives, *t.shape) -> (*t.shape, 3 angles, 3 derivatives)
+        per_wing = [np.moveaxis(np.stack(law.angles(t)), (0, 1), (-2, -1)) for law in laws]
+        return np.stack(per_wing, axis=-3)
+
 
 def tabulate(kinematics: Callable, t: ArrayLike) -> tuple[NDArray, NDArray, NDArray]:
     """Any kinematics at the times ``t (m,)``, time first: ``(m, ..., 2, 3, 3), (m, ..., 2, 3), (m, ..., 2, 3)``.

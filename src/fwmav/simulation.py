@@ -523,9 +523,12 @@ def _check_joints(passive: Any, hinge: Any, kinematics: Any, feedback: Any, wing
                              "name the passive angles (passive=('pitch',))")
         return None
     mask = passive_mask(passive)
-    if kinematics is None or feedback is not None or not isinstance(kinematics, Flapping):
+    laws = isinstance(kinematics, Flapping) or (hasattr(kinematics, "wing_angles")
+                                                and hasattr(kinematics, "stroke_plane_angle"))
+    if kinematics is None or feedback is not None or not laws:
         raise TypeError("passive angles need kinematics=fwmav.kinematics.Flapping (its angle laws prescribe the "
-                        "other angles); state-feedback kinematics are not supported in mixed mode")
+                        "other angles; or a stack of them, fwmav.analysis.StackedKinematics); state-feedback "
+                        "kinematics are not supported in mixed mode")
     if hinge is not None and hinge.stroke_plane_angle != kinematics.stroke_plane_angle:
         raise ValueError(f"hinge.stroke_plane_angle ({hinge.stroke_plane_angle}) differs from the kinematics' "
                          f"({kinematics.stroke_plane_angle}): the joint axes are those of the stroke plane")
@@ -562,14 +565,9 @@ class _MixedProblem(_Problem):
         return {"hinge": self.hinge, "joint_angles": angles, "joint_torques": torques}
 
     def prescribed(self, t: float) -> tuple[NDArray, NDArray, NDArray]:
-        """Angles, rates, accelerations ``(2, 3)`` of both wings from the laws at ``t``."""
-        left = self.flapping.left
-        right = self.flapping.right or left
-        out = []
-        for law in (left, right):
-            trip = law.angles(np.asarray(t, dtype=float))  # 3 x (value, rate, acc)
-            out.append(np.stack([np.asarray(x) for x in trip]))  # (3 angles, 3 derivs)
-        arr = np.stack(out)  # (2, 3, 3): wing, angle, derivative
+        """Angles, rates, accelerations ``(2, 3)`` of both wings from the laws at ``t`` (``(B, 2, 3)`` for a
+        stack of laws, one per vehicle)."""
+        arr = self.flapping.wing_angles(float(t))  # (..., 2, 3, 3): wing, angle, derivative
         return arr[..., 0], arr[..., 1], arr[..., 2]
 
     def angles(self, t: float, y: NDArray) -> tuple[NDArray, NDArray, NDArray]:

@@ -21,7 +21,6 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..dynamics import GRAVITY
-from . import coordinates as co
 from .orbits import PeriodicOrbit, _linearization_setup
 
 __all__ = ["FloquetResult", "Mode", "floquet", "describe_mode"]
@@ -85,7 +84,7 @@ def mode_amplitudes(exponent: complex, vector: ArrayLike, names: tuple[str, ...]
     for n, i in idx.items():
         if n in ("u", "v", "w"):
             amp[i] *= rate / gravity
-        elif n in ("p", "q", "r"):
+        elif n in ("p", "q", "r") or "_rate" in n:  # body rates, and the passive wing angles' rates
             amp[i] /= rate
     return amp / max(float(np.max(amp)), 1e-300)
 
@@ -102,10 +101,10 @@ def describe_mode(exponent: complex, vector: NDArray, names: tuple[str, ...], pi
     """
     lam = complex(exponent)
     amp = mode_amplitudes(lam, vector, names, pitch, gravity)
-    amp = np.where([n in ("p", "q") for n in names], 0.0, amp)
+    amp = np.where([n in ("p", "q") or "_rate" in n for n in names], 0.0, amp)
     amp = amp / max(float(np.max(amp)), 1e-300)
     words = {**_WORDS, "u": "horizontal velocity"} if "w" in names else _WORDS
-    moving = [words[names[i]] for i in np.argsort(-amp) if amp[i] >= threshold]
+    moving = [words.get(names[i], names[i].replace("_", " ")) for i in np.argsort(-amp) if amp[i] >= threshold]
     osc = abs(lam.imag) > 1e-9 * max(abs(lam), 1e-12)
     return f"{' + '.join(moving)}, {'oscillatory' if osc else 'real'}, {'unstable' if lam.real > 0 else 'stable'}"
 
@@ -192,21 +191,19 @@ def floquet(orbit: PeriodicOrbit, *, full: bool | None = None, step: float = 1e-
     FloquetResult
     """
     full, sh = _linearization_setup(orbit, full, step)
-    s = orbit.state
-    z0 = co.reduced_coordinates(s.R, s.v, s.omega, full=full)
+    z0 = sh.coordinates(orbit.state)
     n = z0.size
     H = np.diag(step * sh.z_scale)
     Z = np.vstack([z0 + H, z0 - H])
     traj = sh.flow([orbit.kinematics] * (2 * n), Z)
-    end = traj.states[-1]
-    zT = co.reduced_coordinates(end.R, end.v, end.omega, full=full)
+    zT = sh.coordinates(traj.states[-1])
     M = ((zT[:n] - zT[n:]) / (2 * step * sh.z_scale)[:, None]).T  # column j: d z(T) / d z_j(0)
     mu, V = np.linalg.eig(M)
     mu, V = mu.astype(complex), V.astype(complex)
     lam = np.log(mu) / orbit.period
     order = np.lexsort((-lam.imag, -lam.real))
     mu, lam, V = mu[order], lam[order], V[:, order]
-    names = co.coordinate_names(full)
+    names = sh.names
     return FloquetResult(monodromy=M, multipliers=mu, exponents=lam, modes=V, coordinates=names,
                          period=orbit.period, scale=sh.z_scale,
                          mode_info=modes_of(lam, V, names, orbit.mean_pitch, orbit.gravity or GRAVITY))

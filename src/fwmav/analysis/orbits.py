@@ -83,6 +83,22 @@ class StackedKinematics:
                      for j in range(3))
 
 
+    @property
+    def stroke_plane_angle(self) -> float:
+        """The members' common stroke-plane angle (members of :class:`fwmav.kinematics.Flapping`)."""
+        betas = {getattr(k, "stroke_plane_angle", None) for k in self._unique}
+        if len(betas) != 1 or None in betas:
+            raise AttributeError("the stacked kinematics have no common stroke_plane_angle")
+        return float(betas.pop())
+
+    def wing_angles(self, t: ArrayLike) -> NDArray:
+        """The members' angle laws at a scalar ``t``: ``(B, 2, 3, 3)`` (see
+        :meth:`fwmav.kinematics.Flapping.wing_angles`); every member must have angle laws."""
+        if not all(hasattr(k, "wing_angles") for k in self._unique):
+            raise TypeError("every stacked kinematics must have angle laws (fwmav.kinematics.Flapping)")
+        return np.stack([np.asarray(k.wing_angles(t), dtype=float) for k in self._unique])[self._index]
+
+
 def _per_time(kinematics: Callable, t: NDArray) -> tuple[NDArray, NDArray, NDArray]:
     outs = [kinematics(float(tt)) for tt in t]
     return tuple(np.stack([np.asarray(o[j], dtype=float) for o in outs]) for j in range(3))  # type: ignore[return-value]
@@ -143,17 +159,24 @@ class PeriodicOrbit:
     forward_speed: float
     steps_per_period: int
     conditions: NDArray = field(repr=False, default_factory=lambda: np.zeros(0))
+    passive: tuple[str, ...] | None = None
+    hinge: Any = None
+
+    def _shooting(self, full: bool | None = None) -> _Shooting:
+        full = (not self.symmetric) if full is None else bool(full)
+        return _Shooting(self.vehicle, self.family, self.aero, self.period, self.steps_per_period, not full,
+                         self.forward_speed, self.gravity, 2 if self.symmetric else 4, self.passive, self.hinge)
 
     @property
     def coordinates(self) -> tuple[str, ...]:
-        """Names of the reduced coordinates of this problem."""
-        return co.coordinate_names(not self.symmetric)
+        """Names of the shooting coordinates of this problem: the reduced body coordinates, then (with
+        passive hinges) the passive wing angles and their rates at phase 0."""
+        return self._shooting().names
 
     @property
     def z0(self) -> NDArray:
-        """Reduced coordinates of :attr:`state`."""
-        s = self.state
-        return co.reduced_coordinates(s.R, s.v, s.omega, full=not self.symmetric)
+        """Shooting coordinates of :attr:`state` (see :attr:`coordinates`)."""
+        return self._shooting().coordinates(self.state)
 
     @property
     def reference_length(self) -> float:
@@ -214,25 +237,93 @@ class PeriodicOrbit:
                 f"period={self.period:.6g} s, residual={self.residual:.2e}, success={self.success})")
 
 
+class _Joints:
+    """The passive wing angles of a mixed-mode problem (:mod:`fwmav.joints`) as shooting coordinates.
+
+    Per passive angle the angle and its rate at phase 0; of the left wing only in the symmetric problem
+    (the right wing's, in its mirrored convention, are equal), of both wings in the full one.
+    """
+
+    def __init__(self, passive: Any, hinge: Any, full: bool, period: float) -> None:
+        from ..joints import ANGLES, Hinge, passive_mask, rest_angles
+
+        if not isinstance(hinge, Hinge):
+            raise TypeError(f"passive angles need a hinge (a fwmav.Hinge), got {type(hinge).__name__}")
+        if hinge.batch_shape:
+            raise ValueError(f"hover_orbit trims one vehicle; hinge has batch shape {hinge.batch_shape}")
+        self.passive, self.hinge = tuple(passive), hinge
+        self.free = np.flatnonzero(passive_mask(passive))
+        self.wings = (0, 1) if full else (0,)
+        self.beta = float(hinge.stroke_plane_angle)
+        self.rest = rest_angles(hinge)
+        side = ("_L", "_R") if full else ("",)
+        angles = [f"wing_{ANGLES[k]}{s}" for s in side for k in self.free]
+        self.names = tuple(angles) + tuple(f"{a}_rate".replace("_L_rate", "_rate_L").replace("_R_rate", "_rate_R")
+                                           for a in angles)
+        n = len(angles)
+        self.n = 2 * n
+        self.scale = np.concatenate([np.ones(n), np.full(n, 1.0 / period)])
+
+    def coordinates(self, Q: NDArray, Omega: NDArray) -> NDArray:
+        """The joint coordinates ``(B, n)`` of wing rotations ``(B, 2, 3, 3)`` and rates ``(B, 2, 3)``."""
+        from ..joints import joint_state
+
+        alpha, rate = joint_state(Q, Omega, self.beta, near=self.rest)
+        pick = [alpha[:, w, k] for w in self.wings for k in self.free]
+        pick += [rate[:, w, k] for w in self.wings for k in self.free]
+        return np.stack(pick, axis=-1)
+
+    def motion(self, kinematics: Any, J: NDArray) -> tuple[NDArray, NDArray]:
+        """Wing rotations and rates at phase 0: the laws' angles, the passive ones set from ``J (B, n)``."""
+        from ..joints import wing_motion
+
+        B = J.shape[0]
+        laws = np.array(np.broadcast_to(kinematics.wing_angles(0.0), (B, 2, 3, 3)))
+        a, d = laws[..., 0], laws[..., 1]
+        m = len(self.free) * len(self.wings)
+        for i, (w, k) in enumerate((w, k) for w in self.wings for k in self.free):
+            for wing in ((0, 1) if len(self.wings) == 1 else (w,)):  # symmetric: the right wing mirrors the left
+                a[:, wing, k], d[:, wing, k] = J[:, i], J[:, m + i]
+        Q, Om, _ = wing_motion(a, d, np.zeros_like(a), self.beta)
+        return Q, Om
+
+
 class _Shooting:
     """The one-period map and the trim conditions of one problem, evaluated on batches."""
 
     def __init__(self, vehicle: Vehicle, family: Callable, aero: Any, period: float, steps: int,
-                 symmetric: bool, forward_speed: float, gravity: float, n_p: int) -> None:
+                 symmetric: bool, forward_speed: float, gravity: float, n_p: int, passive: Any = None,
+                 hinge: Any = None) -> None:
         self.vehicle, self.family, self.aero = vehicle, family, aero
         self.period, self.steps, self.g = period, steps, gravity
         self.full = not symmetric
         self.V = forward_speed
         self.n_p = n_p
-        self.n_z = 8 if self.full else 4
+        self.n_body = 8 if self.full else 4
         L = _reference_length(vehicle)
         self.L = L
         vs, ws = L / period, 1.0 / period
         zs = np.array([vs, vs, vs, ws, ws, ws, 1.0, 1.0])
         self.z_scale = zs if self.full else zs[co._LONG_INDEX]
+        self.names = co.coordinate_names(self.full)
+        self.joints = None if passive is None else _Joints(passive, hinge, self.full, period)
+        if self.joints is not None:
+            self.z_scale = np.concatenate([self.z_scale, self.joints.scale])
+            self.names = self.names + self.joints.names
+        self.n_z = self.z_scale.size
         disp = np.array([L, L, L, 1.0]) if self.full else np.array([L, L])
         self.res_scale = np.concatenate([self.z_scale, disp])
         self.nfev = 0
+
+    def coordinates(self, state: State) -> NDArray:
+        """The shooting coordinates ``(..., n_z)`` of states: reduced body coordinates, then the joints'."""
+        z = co.reduced_coordinates(state.R, state.v, state.omega, full=self.full)
+        if self.joints is None:
+            return z
+        Q, Om = np.asarray(state.Q), np.asarray(state.Omega)
+        one = Q.ndim == 3
+        J = self.joints.coordinates(Q[None] if one else Q, Om[None] if one else Om)
+        return np.concatenate([z, J[0] if one else J], axis=-1)
 
     def kinematics(self, p: NDArray) -> Any:
         k = self.family(p)
@@ -249,8 +340,12 @@ class _Shooting:
         """
         B = Z.shape[0]
         stacked = kins[0] if B == 1 else StackedKinematics(kins)
-        Q0, Om0, _ = stacked(0.0)
-        zf = co.expand(Z, self.full)
+        if self.joints is None:
+            Q0, Om0, _ = stacked(0.0)
+        else:
+            Q0, Om0 = self.joints.motion(stacked, Z[:, self.n_body:])
+            Q0, Om0 = (Q0[0], Om0[0]) if B == 1 else (Q0, Om0)
+        zf = co.expand(Z[:, :self.n_body], self.full)
         R = co.attitude_matrix(zf[:, 6], zf[:, 7], yaw0)
         x = np.zeros((B, 3)) if x0 is None else np.broadcast_to(x0, (B, 3))
         if B == 1:
@@ -258,16 +353,20 @@ class _Shooting:
         else:
             s0 = State(R, x, Q0, zf[:, 0:3], zf[:, 3:6], Om0)
         self.nfev += B
+        joints = {} if self.joints is None else {"passive": self.joints.passive, "hinge": self.joints.hinge}
         return simulate(self.vehicle, s0, self.period, self.period / self.steps, kinematics=stacked,
                         aero=self.aero, gravity=self.g, method="rkmk4",
-                        save_every=self.steps if save_every is None else save_every)
+                        save_every=self.steps if save_every is None else save_every, **joints)
 
     def conditions(self, traj: Trajectory, Z: NDArray) -> NDArray:
         """Scaled trim conditions ``(B, n_res)`` from a one-period batch run."""
         end = traj.states[-1]
-        zT = co.reduced_coordinates(end.R, end.v, end.omega, full=self.full)
+        zT = self.coordinates(end)
         d = np.asarray(end.x) - np.asarray(traj.states.x[0])
         per = zT - Z
+        if self.joints is not None:  # passive angles: periodic mod 2 pi
+            n = self.joints.n // 2
+            per[:, self.n_body:self.n_body + n] = _wrap(per[:, self.n_body:self.n_body + n])
         if self.full:
             per[:, 6] = _wrap(per[:, 6])
             yaw = co.attitude_angles(end.R)[:, 2] - co.attitude_angles(traj.states.R[0])[:, 2]
@@ -303,9 +402,10 @@ def _linearization_setup(orbit: Any, full: bool | None, step: float) -> tuple[bo
     if not (step > 0 and np.isfinite(step)):
         raise ValueError(f"step must be finite and > 0, got {step}")
     full = (not orbit.symmetric) if full is None else bool(full)
-    sh = _Shooting(orbit.vehicle, orbit.family, orbit.aero, orbit.period, orbit.steps_per_period, not full,
-                   orbit.forward_speed, orbit.gravity, 2 if orbit.symmetric else 4)
-    return full, sh
+    if orbit.passive is not None and full and orbit.symmetric:
+        raise ValueError("a symmetric orbit with passive hinges is analysed in its own (symmetric) coordinates: "
+                         "pass full=False, or trim the full problem (symmetric=False)")
+    return full, orbit._shooting(full)
 
 
 def _wrap(a: NDArray) -> NDArray:
@@ -360,7 +460,8 @@ def _param_scale(family: Any, p0: NDArray) -> NDArray:
 def hover_orbit(vehicle: Vehicle, family: Callable[[NDArray], Any], p0: ArrayLike, *, aero: Any = None,
                 period: float, guess: State | None = None, steps_per_period: int = 200,
                 symmetric: bool = True, forward_speed: float = 0.0, gravity: float = GRAVITY,
-                tol: float = 1e-10, maxiter: int = 40, on_failure: str = "return") -> PeriodicOrbit:
+                tol: float = 1e-10, maxiter: int = 40, on_failure: str = "return", passive: Any = None,
+                hinge: Any = None) -> PeriodicOrbit:
     """Trim: the wing motion and body state of a periodic hover (or steady forward-flight) orbit.
 
     Parameters
@@ -396,6 +497,17 @@ def hover_orbit(vehicle: Vehicle, family: Callable[[NDArray], Any], p0: ArrayLik
     on_failure : {"return", "raise"}
         A trim that does not converge returns ``success=False`` with a message
         naming the residual (default), or raises ``RuntimeError``.
+    passive : sequence of {"stroke", "deviation", "pitch"}, optional
+        Trim in mixed mode (:func:`fwmav.simulate` with ``passive=``): these
+        wing angles are free, moved by ``hinge``, the aerodynamics and the
+        torso; ``family(p)`` must return a :class:`fwmav.kinematics.Flapping`,
+        whose laws prescribe the other angles (its laws for the passive ones
+        are only the starting guess). The passive angles and their rates at
+        phase 0 join the unknowns and must be periodic too (of the left wing
+        in the symmetric problem, of both wings in the full one). A RoboBee
+        thus trims by its stroke parameters with a passive flexure pitch.
+    hinge : fwmav.Hinge, optional
+        The joint laws of the passive angles (required with ``passive``).
 
     Returns
     -------
@@ -438,12 +550,31 @@ def hover_orbit(vehicle: Vehicle, family: Callable[[NDArray], Any], p0: ArrayLik
     if guess is not None and guess.batch_shape:
         raise ValueError(f"guess must be one state, got batch shape {guess.batch_shape}")
 
-    sh = _Shooting(vehicle, family, aero, T, int(steps_per_period), symmetric, V, g, n_p)
+    if passive is not None:
+        from ..kinematics import Flapping
+        from ..simulation import _check_joints
+
+        if hinge is None:
+            raise ValueError("passive angles need hinge=fwmav.Hinge(...), the joint laws that hold them")
+        if not isinstance(family(p0), Flapping):
+            raise TypeError("with passive angles family(p) must return a fwmav.kinematics.Flapping (its angle "
+                            "laws prescribe the other angles)")
+        _check_joints(passive, hinge, family(p0), None, None, ())
+        passive = tuple(passive) if not isinstance(passive, str) else (passive,)
+    elif hinge is not None:
+        raise ValueError("hinge given without passive angles: name them (passive=('pitch',))")
+    sh = _Shooting(vehicle, family, aero, T, int(steps_per_period), symmetric, V, g, n_p, passive, hinge)
     if guess is None:
-        z0 = np.zeros(sh.n_z)
+        z0 = np.zeros(sh.n_body)
         x0, yaw0 = np.zeros(3), 0.0
+        if sh.joints is not None:  # the family's own laws for the passive angles as the starting guess
+            k0 = family(p0)
+            Q, Om, _ = k0(0.0)
+            z0 = np.concatenate([z0, sh.joints.coordinates(np.asarray(Q)[None], np.asarray(Om)[None])[0]])
     else:
-        z0 = co.reduced_coordinates(guess.R, guess.v, guess.omega, full=sh.full)
+        if sh.joints is not None and guess.Q is None:
+            raise ValueError("guess needs the wing rotations (its passive angles are unknowns)")
+        z0 = sh.coordinates(guess)
         x0, yaw0 = np.asarray(guess.x), float(co.attitude_angles(guess.R)[2])
     scale = np.concatenate([_param_scale(family, p0), sh.z_scale])
     h = 1e-7
@@ -510,7 +641,7 @@ def hover_orbit(vehicle: Vehicle, family: Callable[[NDArray], Any], p0: ArrayLik
     return PeriodicOrbit(params=params, kinematics=kin, state=st, period=T, residual=res, success=success,
                          message=message, nfev=sh.nfev, nit=nit, trajectory=traj, vehicle=vehicle, aero=aero,
                          gravity=g, family=family, symmetric=symmetric, forward_speed=V,
-                         steps_per_period=int(steps_per_period), conditions=cond)
+                         steps_per_period=int(steps_per_period), conditions=cond, passive=passive, hinge=hinge)
 
 
 def _batch_of_one(traj: Trajectory) -> Trajectory:
