@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -154,3 +156,98 @@ def test_bad_input_is_named():
         hover_orbit(FLY.vehicle, ffam, ffam.p0, **kw)
     with pytest.raises(TypeError, match="symmetric"):
         hover_orbit(FLY.vehicle, fam, fam.p0, symmetric="yes", **kw)
+
+
+BEE = fw.presets.robobee()
+# the rotational damping of Whitney & Wood (2010), C_rd = 5 (examples/passive_pitch.py): without it the passive
+# pitch of the quasi-steady model is not held
+BEE_AERO = replace(BEE.aero, rotational_damping=5.0)
+BEE_STEPS = 100
+
+
+@pytest.fixture(scope="module")
+def bee_passive():
+    """RoboBee trimmed by its stroke (amplitude, offset) with the pitch passive on the preset's flexure."""
+    fam = HoverFamily.from_kinematics(BEE.kinematics)
+    return hover_orbit(BEE.vehicle, fam, fam.p0, aero=BEE_AERO, period=fam.period, passive=("pitch",),
+                       hinge=BEE.hinge, steps_per_period=BEE_STEPS)
+
+
+@pytest.mark.numpy_only
+def test_robobee_trims_with_a_passive_pitch_periodic_in_a_plain_mixed_run(bee_passive):
+    o = bee_passive
+    assert o.success and o.residual <= 1e-10, o.message
+    assert o.coordinates == ("u", "w", "q", "pitch", "wing_pitch", "wing_pitch_rate")
+    T = o.period
+    # independent of the shooting code: one plain mixed-mode simulate() from the orbit's state
+    tr = fw.simulate(BEE.vehicle, o.state, T, T / BEE_STEPS, kinematics=o.kinematics, aero=BEE_AERO,
+                     passive=("pitch",), hinge=BEE.hinge)
+    s0, end = tr.states[0], tr.states[-1]
+    L = float(BEE.vehicle.wing.planform.length)
+    assert np.max(np.abs(np.asarray(end.v) - s0.v)) < 1e-8 * L / T
+    assert np.max(np.abs(np.asarray(end.omega) - s0.omega)) < 1e-8 / T
+    np.testing.assert_allclose(end.Gamma, s0.Gamma, atol=1e-9)
+    assert np.max(np.abs(np.asarray(end.x) - s0.x)) < 1e-8 * L
+    alpha0, rate0 = fw.joints.joint_state(s0.Q, s0.Omega, near=fw.joints.rest_angles(BEE.hinge))
+    alphaT, rateT = fw.joints.joint_state(end.Q, end.Omega, near=fw.joints.rest_angles(BEE.hinge))
+    assert abs(alphaT[0, 2] - alpha0[0, 2]) < 1e-8 and abs(rateT[0, 2] - rate0[0, 2]) < 1e-8 / T
+    # the stroke follows the trimmed law; the pitch is free (far from the law's pitch), the right wing mirrors
+    laws = o.kinematics.wing_angles(tr.t)[..., 0]
+    np.testing.assert_allclose(tr.joint_angles[:, :, 0], laws[:, :, 0], atol=1e-12)
+    assert np.max(np.abs(tr.joint_angles[:, 0, 2] - laws[:, 0, 2])) > 0.2
+    np.testing.assert_allclose(tr.joint_angles[:, 1], tr.joint_angles[:, 0], atol=1e-9)
+    # momentum balance over the period: the mean vertical aerodynamic force equals the weight (the added mass
+    # is part of the inertia, its momentum periodic: its reaction averages out of the balance)
+    loads = fw.report.aero_loads(tr)
+    Fz = sum(loads.vertical_force(k) for k in loads.terms if k != "added_mass")
+    mean = np.sum(0.5 * (Fz[1:] + Fz[:-1]) * np.diff(tr.t)) / T
+    weight = float(BEE.vehicle.total_mass) * 9.81
+    assert abs(mean / weight - 1.0) < 1e-3  # trapezoid over 100 steps of a kinked force
+
+
+@pytest.mark.numpy_only
+def test_floquet_of_a_passive_orbit_predicts_a_perturbed_period(bee_passive):
+    """The monodromy (with the passive pitch among its coordinates) maps a small perturbation along a real
+    mode to mu times itself, checked by one simulated period of the perturbed orbit."""
+    from fwmav.analysis import floquet
+
+    o = bee_passive
+    fl = floquet(o)
+    assert fl.monodromy.shape == (6, 6) and fl.coordinates[-1] == "wing_pitch_rate"
+    real = [i for i, m in enumerate(fl.multipliers) if abs(m.imag) < 1e-12 and 0.05 < abs(m) < 5]
+    assert real, fl.multipliers
+    i = real[0]
+    mu, v = fl.multipliers[i].real, fl.modes[:, i].real
+    sh = o._shooting()
+    eps = 1e-6
+    z0 = o.z0
+    dz = eps * v / np.max(np.abs(v / sh.z_scale))  # the monodromy acts on physical units; eps in scaled ones
+    tr = sh.flow([o.kinematics], (z0 + dz)[None])
+    zT = sh.coordinates(tr.states[-1])
+    np.testing.assert_allclose((zT - z0) / sh.z_scale, mu * dz / sh.z_scale, atol=2e-3 * eps)
+    # a strongly damped passive-pitch mode exists (the flexure with the aerodynamic damping)
+    assert any("wing pitch" in m.description and m.exponent.real * o.period < -2 for m in fl.mode_info)
+
+
+def test_passive_trim_bad_input_is_named():
+    fam = HoverFamily.from_kinematics(BEE.kinematics)
+    kw = dict(aero=BEE_AERO, period=fam.period, steps_per_period=20)
+    with pytest.raises(ValueError, match="passive angles need hinge"):
+        hover_orbit(BEE.vehicle, fam, fam.p0, passive=("pitch",), **kw)
+    with pytest.raises(ValueError, match="hinge given without passive"):
+        hover_orbit(BEE.vehicle, fam, fam.p0, hinge=BEE.hinge, **kw)
+    with pytest.raises(ValueError, match="passive"):
+        hover_orbit(BEE.vehicle, fam, fam.p0, passive=("twist",), hinge=BEE.hinge, **kw)
+    plain = lambda p: (lambda t: BEE.kinematics(t))  # noqa: E731  (not a Flapping: no angle laws)
+    with pytest.raises(TypeError, match="Flapping"):
+        hover_orbit(BEE.vehicle, plain, fam.p0, passive=("pitch",), hinge=BEE.hinge, **kw)
+
+
+@pytest.mark.numpy_only
+def test_linearizations_without_passive_support_refuse_a_passive_orbit(bee_passive):
+    from fwmav.analysis import averaged_model, hover_controller
+
+    with pytest.raises(ValueError, match="averaged_model does not take orbits with passive hinges"):
+        averaged_model(bee_passive)
+    with pytest.raises(ValueError, match="hover_controller does not take orbits with passive hinges"):
+        hover_controller(bee_passive)

@@ -177,7 +177,7 @@ def averaged_model(orbit: PeriodicOrbit, *, family: Callable | None = None, para
     -------
     AveragedModel
     """
-    full, sh = _linearization_setup(orbit, full, step)
+    full, sh = _linearization_setup(orbit, full, step, "averaged_model")
     fam = orbit.family if family is None else family
     if not callable(fam):
         raise TypeError("family must be callable: family(p) -> kinematics")

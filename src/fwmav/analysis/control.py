@@ -293,7 +293,7 @@ def _beat_map(orbit: PeriodicOrbit, family: Callable, p_star: NDArray, transitio
     """
     from .orbits import _linearization_setup, _param_scale
 
-    full, sh = _linearization_setup(orbit, full, step)
+    full, sh = _linearization_setup(orbit, full, step, "hover_controller")
     T, m, nz = orbit.period, p_star.size, sh.n_z
     s = orbit.state
     z0 = co.reduced_coordinates(s.R, s.v, s.omega, full=full)
@@ -401,6 +401,9 @@ def hover_controller(orbit: PeriodicOrbit, *, family: Callable | None = None, pa
     """
     if not isinstance(orbit, PeriodicOrbit):
         raise TypeError(f"orbit must be a PeriodicOrbit, got {type(orbit).__name__}")
+    if orbit.passive is not None:
+        raise ValueError("hover_controller does not take orbits with passive hinges yet (its design model, "
+                         "averaged_model, is that of prescribed wing motion)")
     tr = float(transition)
     if not 0.0 <= tr <= 1.0:
         raise ValueError(f"transition must be in [0, 1], got {transition}")

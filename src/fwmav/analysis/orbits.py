@@ -395,10 +395,37 @@ class _Shooting:
         return res
 
 
-def _linearization_setup(orbit: Any, full: bool | None, step: float) -> tuple[bool, _Shooting]:
-    """Checks shared by the linearizations of an orbit, and the one-period map in their coordinates."""
+#: Wingbeats of the mixed-mode run that gives the passive angles' starting guess (:func:`_spin_up`).
+SPIN_UP_BEATS = 2
+
+
+def _spin_up(sh: _Shooting, kinematics: Any, z_body: NDArray) -> NDArray:
+    """A starting guess of the passive angles and rates at phase 0: their state after
+    :data:`SPIN_UP_BEATS` wingbeats from the family's own laws (the passive dynamics, damped by the
+    aerodynamics, forgets its start within about a beat; the body starts from ``z_body``)."""
+    Q, Om, _ = kinematics(0.0)
+    J = sh.joints.coordinates(np.asarray(Q)[None], np.asarray(Om)[None])  # type: ignore[union-attr]
+    for _ in range(SPIN_UP_BEATS):
+        try:
+            traj = sh.flow([kinematics], np.concatenate([z_body, J[0]])[None])
+        except SimulationError:
+            break  # keep the last guess that ran
+        end = traj.states[-1]
+        J = sh.joints.coordinates(np.asarray(end.Q)[None], np.asarray(end.Omega)[None])  # type: ignore[union-attr]
+    return J[0]
+
+
+def _linearization_setup(orbit: Any, full: bool | None, step: float,
+                         what: str | None = None) -> tuple[bool, _Shooting]:
+    """Checks shared by the linearizations of an orbit, and the one-period map in their coordinates.
+
+    ``what`` names a linearization that does not take passive hinges (it refuses such orbits).
+    """
     if not isinstance(orbit, PeriodicOrbit):
         raise TypeError(f"orbit must be a PeriodicOrbit, got {type(orbit).__name__}")
+    if what is not None and orbit.passive is not None:
+        raise ValueError(f"{what} does not take orbits with passive hinges yet (its inputs and averaged states "
+                         "are those of prescribed wing motion); floquet() does")
     if not (step > 0 and np.isfinite(step)):
         raise ValueError(f"step must be finite and > 0, got {step}")
     full = (not orbit.symmetric) if full is None else bool(full)
@@ -567,10 +594,8 @@ def hover_orbit(vehicle: Vehicle, family: Callable[[NDArray], Any], p0: ArrayLik
     if guess is None:
         z0 = np.zeros(sh.n_body)
         x0, yaw0 = np.zeros(3), 0.0
-        if sh.joints is not None:  # the family's own laws for the passive angles as the starting guess
-            k0 = family(p0)
-            Q, Om, _ = k0(0.0)
-            z0 = np.concatenate([z0, sh.joints.coordinates(np.asarray(Q)[None], np.asarray(Om)[None])[0]])
+        if sh.joints is not None:
+            z0 = np.concatenate([z0, _spin_up(sh, family(p0), z0)])
     else:
         if sh.joints is not None and guess.Q is None:
             raise ValueError("guess needs the wing rotations (its passive angles are unknowns)")
