@@ -52,13 +52,17 @@ def test_joint_law_torque_energy_and_stops():
     r = np.array([0.0, 1.0, 1.0, -2.0])
     tau = law.torque(a, r)
     expect = -2.0 * (a - 0.1) - 0.5 * r
-    expect[2] += -100.0 * (0.6 - 0.4) - 3.0 * 1.0
-    expect[3] += -100.0 * (-0.7 + 0.5) - 3.0 * -2.0
+    expect[2] += -100.0 * (0.6 - 0.4) - 3.0 * 0.2 * 1.0  # Hunt-Crossley: the damper scales with the penetration
+    expect[3] += -100.0 * (-0.7 + 0.5) - 3.0 * 0.2 * -2.0
     np.testing.assert_allclose(tau, expect)
     # the elastic part of the torque is minus the derivative of the energy
     x = np.linspace(-1, 1, 201)
     dE = np.gradient(law.energy(x), x)
     np.testing.assert_allclose(dE[1:-1], -law.torque(x, 0 * x)[1:-1], atol=0.5)  # kinks at the stops
+    # ... and the torque is continuous where the stops begin, with the rate too (no jump of the damper)
+    eps = 1e-9
+    for stop in (0.4, -0.5):
+        np.testing.assert_allclose(law.torque(stop + eps, 5.0), law.torque(stop - eps, 5.0), atol=1e-6)
     smooth = (np.abs(x - 0.4) > 0.02) & (np.abs(x + 0.5) > 0.02)
     np.testing.assert_allclose(dE[smooth][1:-1], -law.torque(x, 0 * x)[smooth][1:-1], atol=1e-6)
 
@@ -297,3 +301,26 @@ def test_batched_hinge_stiffness_sweep_equals_single_runs():
     # the stiffer the hinge, the smaller the pitch excursion from the rest angle
     swing = [np.ptp(sweep.joint_angles[:, i, 0, 2]) for i in range(3)]
     assert swing[0] > swing[1] > swing[2]
+
+
+def test_stop_width_makes_the_stop_torque_smooth_and_its_energy_consistent():
+    """With stop_width w the stop's stiffness and damping ramp in over the first w of penetration: torque and
+    its slope continuous at contact; the elastic part is minus the derivative of the energy everywhere; w = 0 is
+    the plain stop; beyond w the spring is the plain one shifted by w/2."""
+    w = 0.05
+    law = JointLaw(lower=-0.5, upper=0.4, stop_stiffness=100.0, stop_damping=3.0, stop_width=w)
+    plain = JointLaw(lower=-0.5, upper=0.4, stop_stiffness=100.0, stop_damping=3.0)
+    x = np.linspace(-0.8, 0.7, 30001)
+    tau = law.torque(x, 0 * x)
+    dE = np.gradient(law.energy(x), x)
+    np.testing.assert_allclose(dE[1:-1], -tau[1:-1], atol=1e-6)  # no kink left for the differences to miss
+    slope = np.gradient(tau, x)
+    assert np.max(np.abs(np.diff(slope))) < 1e-2 * 100.0  # the slope ramps, it does not jump
+    for stop, sign in ((0.4, 1.0), (-0.5, -1.0)):
+        deep = stop + sign * 0.2
+        np.testing.assert_allclose(law.torque(deep, 0.0), plain.torque(deep - sign * w / 2, 0.0), rtol=1e-12)
+        np.testing.assert_allclose(law.torque(stop + sign * 1e-9, 7.0), 0.0, atol=1e-12)  # damper too
+    np.testing.assert_allclose(JointLaw(upper=0.4, stop_stiffness=1.0, stop_width=0.0).torque(x, 0 * x),
+                               JointLaw(upper=0.4, stop_stiffness=1.0).torque(x, 0 * x))
+    with pytest.raises(ValueError, match="stop_width must be >= 0"):
+        JointLaw(stop_width=-0.1)

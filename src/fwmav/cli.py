@@ -32,12 +32,9 @@ def energy_balance(traj: Trajectory) -> tuple[float, float]:
     if traj.hinge is not None:
         from .joints import joint_state, rest_angles
 
-        if traj.joint_angles is not None:
-            alpha = traj.joint_angles
-            rate = np.gradient(alpha, traj.t, axis=0, edge_order=2)
-        else:
-            alpha, rate = joint_state(traj.states.Q, traj.states.Omega, traj.hinge.stroke_plane_angle,
-                                      near=rest_angles(traj.hinge))
+        # the angles' rates from the wing rates, exact at every sample (J^{-1} Omega)
+        alpha, rate = joint_state(traj.states.Q, traj.states.Omega, traj.hinge.stroke_plane_angle,
+                                  near=rest_angles(traj.hinge))
         h = traj.hinge
         power = power + np.sum((h.torques(alpha, rate) - h.torques(alpha, 0 * rate)) * rate, axis=(-2, -1))
     if len(traj) < 2:

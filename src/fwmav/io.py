@@ -253,7 +253,11 @@ def load(path: str | os.PathLike, *, aero: Any = _KEEP, kinematics: Any = None) 
         from .joints import _LAW_FIELDS, ANGLES, Hinge, JointLaw
 
         def trio(side: str) -> dict:
-            return {name: JointLaw(**{f: a[f"hinge.{side}.{name}.{f}"] for f in _LAW_FIELDS},
+            def law(name: str) -> dict:  # (a field newer than the file takes its default)
+                keys = {f: f"hinge.{side}.{name}.{f}" for f in _LAW_FIELDS}
+                return {f: a[k] for f, k in keys.items() if k in a}
+
+            return {name: JointLaw(**law(name),
                                    source=meta["hinge"]["sources"][f"{side}.{name}"]) for name in ANGLES}
 
         hinge = Hinge(**trio("left"), right=Hinge(**trio("right")),

@@ -126,7 +126,16 @@ class JointLaw:
     lower, upper : float or array_like
         Stops (rad); ``-inf``/``inf`` (default) for none; ``lower < upper``.
     stop_stiffness, stop_damping : float or array_like
-        ``k_s, c_s >= 0``, acting only beyond a stop: ``-k_s (angle - stop) - c_s rate``.
+        ``k_s >= 0`` (N m/rad), ``lambda_s >= 0`` (N m s/rad^2), acting only beyond a stop, with the penetration
+        ``delta = angle - stop``: ``-k_s delta - lambda_s |delta| rate``. The damper grows with the penetration
+        (the linear Hunt & Crossley 1975 contact law, J. Appl. Mech. 42:440), so the torque is continuous where
+        the wing meets the stop; a damper switched on at contact would jump there and cost the integrator its
+        order (and a fixed-step energy balance its convergence).
+    stop_width : float or array_like
+        ``w >= 0`` (rad): over the first ``w`` of penetration the stop's stiffness and damping grow linearly from
+        zero (``delta`` above becomes ``g(delta) = delta^2 / (2 w)`` there, ``delta - w/2`` beyond), so the torque
+        is also smooth (C^1) at contact and a fixed-step method keeps its order through it. 0 (default): the
+        stop starts at full stiffness (a kink in the torque).
     source : str
         Where the values come from (a citation, or "assumed: ...").
     """
@@ -138,10 +147,11 @@ class JointLaw:
     upper: ArrayLike = np.inf
     stop_stiffness: ArrayLike = 0.0
     stop_damping: ArrayLike = 0.0
+    stop_width: ArrayLike = 0.0
     source: str = ""
 
     def __post_init__(self) -> None:
-        for k in ("stiffness", "damping", "stop_stiffness", "stop_damping"):
+        for k in ("stiffness", "damping", "stop_stiffness", "stop_damping", "stop_width"):
             object.__setattr__(self, k, _law_array(k, getattr(self, k), nonneg=True))
         object.__setattr__(self, "rest", _law_array("rest", self.rest))
         for k in ("lower", "upper"):
@@ -164,17 +174,18 @@ class JointLaw:
         """Generalized torque on the angle (N m)."""
         angle, rate = np.asarray(angle), np.asarray(rate)
         out = -self.stiffness * (angle - self.rest) - self.damping * rate
-        over = np.maximum(angle - self.upper, 0.0)
-        under = np.minimum(angle - self.lower, 0.0)
-        contact = (over > 0) | (under < 0)
-        return out - self.stop_stiffness * (over + under) - np.where(contact, self.stop_damping * rate, 0.0)
+        g_over, g_under = (_ramp(p, self.stop_width) for p in self._penetrations(angle))
+        return out - self.stop_stiffness * (g_over - g_under) - self.stop_damping * (g_over + g_under) * rate
+
+    def _penetrations(self, angle: NDArray) -> tuple[NDArray, NDArray]:
+        """How far beyond the upper and below the lower stop the angle is (both >= 0)."""
+        return np.maximum(angle - self.upper, 0.0), np.maximum(self.lower - angle, 0.0)
 
     def energy(self, angle: NDArray) -> NDArray:
         """Elastic energy (J) of the spring and the stops."""
         angle = np.asarray(angle)
-        over = np.maximum(angle - self.upper, 0.0)
-        under = np.minimum(angle - self.lower, 0.0)
-        return 0.5 * self.stiffness * (angle - self.rest) ** 2 + 0.5 * self.stop_stiffness * (over**2 + under**2)
+        G_over, G_under = (_ramp_energy(p, self.stop_width) for p in self._penetrations(angle))
+        return 0.5 * self.stiffness * (angle - self.rest) ** 2 + self.stop_stiffness * (G_over + G_under)
 
     def __repr__(self) -> str:
         parts = [f"{k}={np.asarray(getattr(self, k)).tolist()!r}" for k in _LAW_FIELDS
@@ -182,9 +193,21 @@ class JointLaw:
         return f"JointLaw({', '.join(parts)})"
 
 
-_LAW_FIELDS = ("stiffness", "damping", "rest", "lower", "upper", "stop_stiffness", "stop_damping")
+_LAW_FIELDS = ("stiffness", "damping", "rest", "lower", "upper", "stop_stiffness", "stop_damping", "stop_width")
 _DEFAULTS = {"stiffness": 0.0, "damping": 0.0, "rest": 0.0, "lower": -np.inf, "upper": np.inf,
-             "stop_stiffness": 0.0, "stop_damping": 0.0}
+             "stop_stiffness": 0.0, "stop_damping": 0.0, "stop_width": 0.0}
+
+
+def _ramp(p: NDArray, w: ArrayLike) -> NDArray:
+    """A stop's effective penetration ``g(p)``: ``p^2 / (2 w)`` below ``w``, ``p - w/2`` beyond (``p`` if w = 0)."""
+    w = np.asarray(w)
+    return np.where(p < w, p * p / (2.0 * np.where(w > 0, w, 1.0)), p - 0.5 * w)
+
+
+def _ramp_energy(p: NDArray, w: ArrayLike) -> NDArray:
+    """``G(p) = int_0^p g``: ``p^3 / (6 w)`` below ``w``, ``p^2/2 - w p/2 + w^2/6`` beyond (``p^2/2`` if w = 0)."""
+    w = np.asarray(w)
+    return np.where(p < w, p**3 / (6.0 * np.where(w > 0, w, 1.0)), 0.5 * p * p - 0.5 * w * p + w * w / 6.0)
 
 
 @dataclass(frozen=True, eq=False)

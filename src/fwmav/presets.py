@@ -231,11 +231,13 @@ def _preset_hinge(name: str, wing: Wing, f: float, kin: Any) -> Hinge:
                                             "(URDF); rest at mid-stroke"),
                      deviation=deviation,
                      pitch=JointLaw(damping=1e-9, rest=np.pi / 2, lower=np.pi / 4, upper=3 * np.pi / 4,
-                                    stop_stiffness=I * ws * ws, stop_damping=2 * 0.3 * I * ws,
+                                    stop_stiffness=I * ws * ws, stop_damping=2 * 0.3 * I * ws / 0.1,
+                                    stop_width=np.deg2rad(2.0),
                                     source=f"{_FLAPPY}: pitch joint free between stops at +-45 deg from the vertical "
                                            "wing, damping 1e-9 N m s/rad (URDF flapper_sc_nominal); the stops' "
-                                           "stiffness (natural frequency 10x the wingbeat) and damping ratio 0.3 "
-                                           "are assumptions"),
+                                           "stiffness (natural frequency 10x the wingbeat), their Hunt-Crossley "
+                                           "damping (damping ratio 0.3 at 0.1 rad penetration) and their 2 deg "
+                                           "onset are assumptions"),
                      stroke_plane_angle=beta)
     if name == "robobee":
         k = ROBOBEE_PITCH_STIFFNESS
