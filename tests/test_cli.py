@@ -217,6 +217,18 @@ def test_torque_mode_runs_for_every_preset_with_aerodynamics(preset, capsys):
 
 
 @pytest.mark.numpy_only
+@pytest.mark.parametrize("preset, beats", [("hummingbird_robot", 10), ("robobee", 3), ("drosophila", 3)])
+def test_torque_mode_in_vacuum_closes_the_energy_balance_by_default(preset, beats, capsys):
+    """Acceptance 5: --mode torque --vacuum, defaults only, closes its energy balance to 1e-6 (the hummingbird's
+    pitch stops, the hardest case, over the full 10 wingbeats); it runs on adaptive rkmk45."""
+    assert main(["simulate", "--mode", "torque", "--preset", preset, "--wingbeats", str(beats), "--vacuum"]) == 0
+    out = capsys.readouterr().out
+    assert "method rkmk45" in out and "rtol 1e-11" in out and "passive pitch amplitude" in out
+    line = next(ln for ln in out.splitlines() if "balance error" in ln)
+    assert float(line.split("balance error = ")[1].split()[0]) < 1e-6
+
+
+@pytest.mark.numpy_only
 def test_torque_mode_in_vacuum_reports_the_energy_balance(capsys):
     assert main(["simulate", "--mode", "torque", "--preset", "drosophila", "--wingbeats", "1", "--vacuum",
                  "--steps-per-beat", "400"]) == 0

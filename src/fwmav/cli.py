@@ -137,8 +137,10 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--published", action="store_true",
                    help="use the preset's published (untrimmed) wing motion from rest instead of the "
                         "trimmed hover orbit")
-    s.add_argument("--method", default="rkmk4", choices=sorted(TABLEAUS),
-                   help="integrator (default: %(default)s)")
+    s.add_argument("--method", default=None, choices=sorted(TABLEAUS),
+                   help="integrator (default: rkmk4; with --mode torque --vacuum rkmk45 at rtol 1e-11, atol "
+                        "1e-13: without the air nothing damps the joints, their stiff springs and stops ring and "
+                        "want a step that follows them, and the energy balance then closes to 1e-6)")
     s.add_argument("--gravity", type=float, default=9.81, help="m/s^2 (default: 9.81)")
     s.add_argument("--vacuum", action="store_true",
                    help="no aerodynamics (the preset's quasi-steady model is used otherwise)")
@@ -190,8 +192,19 @@ class CliError(Exception):
     """A bad option: ``main`` prints it as one line on stderr and exits with code 2."""
 
 
+#: The default integrator and tolerances of ``--mode torque --vacuum`` (undamped stiff joints and stops).
+TORQUE_VACUUM_METHOD = ("rkmk45", 1e-11, 1e-13)
+
+
 def _check_options(args: argparse.Namespace) -> None:
     """Everything that can be checked before the run (so a bad option never costs a simulation)."""
+    if args.method is None:
+        if args.mode == "torque" and args.vacuum:
+            args.method = TORQUE_VACUUM_METHOD[0]
+            if args.rtol is None and args.atol is None:
+                args.rtol, args.atol = TORQUE_VACUUM_METHOD[1:]
+        else:
+            args.method = "rkmk4"
     for opt in ("wingbeats", "gravity", "torque"):
         v = getattr(args, opt, None)
         if v is not None and not np.isfinite(v):
