@@ -82,25 +82,26 @@ _HALF_PI = 0.5 * math.pi
 
 
 @kernel
+def _series(coef: tuple, z: float) -> float:
+    """``sum_k coef[k] z^k`` over the 13 coefficients, by Horner's rule."""
+    g = coef[12]
+    for k in range(11, -1, -1):
+        g = g * z + coef[k]
+    return g
+
+
+@kernel
 def _sin_mid(theta: float) -> float:
     """``sin(theta)`` for theta in [-0.31, 3.45] (see above)."""
     y = theta - _HALF_PI
-    z = y * y
-    g = _COS_SERIES[12]
-    for k in range(11, -1, -1):
-        g = g * z + _COS_SERIES[k]
-    return g
+    return _series(_COS_SERIES, y * y)
 
 
 @kernel
 def _cos_mid(theta: float) -> float:
     """``cos(theta)`` for theta in [-0.31, 3.45] (see above)."""
     y = theta - _HALF_PI
-    z = y * y
-    g = _SIN_SERIES[12]
-    for k in range(11, -1, -1):
-        g = g * z + _SIN_SERIES[k]
-    return -y * g
+    return -y * _series(_SIN_SERIES, y * y)
 
 
 @kernel

@@ -82,7 +82,6 @@ class StackedKinematics:
         return tuple(np.stack([np.asarray(o[j], dtype=float) for o in outs], axis=1)[:, self._index]  # type: ignore[return-value]
                      for j in range(3))
 
-
     @property
     def stroke_plane_angle(self) -> float:
         """The members' common stroke-plane angle (members of :class:`fwmav.kinematics.Flapping`)."""
