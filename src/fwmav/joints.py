@@ -303,8 +303,8 @@ def passive_mask(passive: Any) -> NDArray:
 
 def mixed_accelerations(vehicle: Any, state: Any, alpha: ArrayLike, alpha_dot: ArrayLike, alpha_ddot: ArrayLike,
                         passive: ArrayLike, hinge: Hinge | None = None, gravity: float = 9.81, *,
-                        aero: Any = None, t: float = 0.0,
-                        generalized_force: ArrayLike | None = None) -> tuple[NDArray, NDArray, NDArray]:
+                        aero: Any = None, t: float = 0.0, generalized_force: ArrayLike | None = None,
+                        kappa: ArrayLike | None = None) -> tuple[NDArray, NDArray, NDArray]:
     """Mixed mode: torso accelerations, passive angle accelerations and the actuator torques needed.
 
     Parameters
@@ -326,6 +326,9 @@ def mixed_accelerations(vehicle: Any, state: Any, alpha: ArrayLike, alpha_dot: A
     generalized_force : array_like (..., 12), optional
         An extra generalized force (e.g. the aerodynamic one, evaluated already: then pass the model as
         ``aero`` only for its added inertia, see :class:`AddedInertiaOnly`).
+    kappa : array_like (..., 2, 3), optional
+        The rate products ``kappa`` of the wing accelerations at ``alpha, alpha_dot`` (what
+        ``wing_motion(alpha, alpha_dot, 0)[2]`` returns), if the caller has them already.
 
     Returns
     -------
@@ -344,7 +347,7 @@ def mixed_accelerations(vehicle: Any, state: Any, alpha: ArrayLike, alpha_dot: A
     r = np.einsum("...ij,...j->...i", M, accelerations(vehicle, state, None, generalized_force, gravity, aero=aero,
                                                        t=t))
     J = angle_jacobian(a)
-    kappa = wing_motion(a, d, np.zeros_like(a))[2]
+    kappa = wing_motion(a, d, np.zeros_like(a))[2] if kappa is None else np.asarray(kappa, dtype=float)
     batch = np.broadcast_shapes(M.shape[:-2], a.shape[:-2])
     M = np.broadcast_to(M, batch + (12, 12))
     r = np.broadcast_to(r, batch + (12,))

@@ -38,6 +38,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _validation as val
+from .lie import cross
 from .vehicle import MIRROR
 
 __all__ = ["AngleFunction", "Constant", "Sinusoid", "Fourier", "TriangularStroke", "SquarePitch",
@@ -375,7 +376,7 @@ def _rot(axis: int, angle: NDArray) -> NDArray:
 
 
 def _cross(a: NDArray, b: NDArray) -> NDArray:
-    return np.cross(a, b)
+    return cross(a, b)  # (fwmav.lie's: the same products as np.cross, without its per-call overhead)
 
 
 @dataclass(frozen=True)

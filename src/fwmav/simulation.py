@@ -553,6 +553,7 @@ class _MixedProblem(_Problem):
         from .joints import AddedInertiaOnly
 
         self._inertia_only = None if aero is None else AddedInertiaOnly(aero)
+        self._last: tuple[Any, Any] = (None, None)  # the last evaluation, by its (t, state) key
 
     @property
     def mode(self) -> str:
@@ -584,10 +585,20 @@ class _MixedProblem(_Problem):
         return a, d, np.broadcast_to(dd_p, b + (2, 3))
 
     def evaluate(self, t: float, rots: NDArray, y: NDArray) -> tuple[State, NDArray, NDArray, NDArray, NDArray]:
+        """State, angles, rates, accelerations and ``(a0, actuator)`` at ``t``; the last result is kept, so the
+        record of a saved step and the next step's first stage (the same point) cost one evaluation."""
+        key = (float(t), rots.tobytes(), y.tobytes())
+        if self._last[0] == key:
+            return self._last[1]
+        out = self._evaluate(t, rots, y)
+        self._last = (key, out)
+        return out
+
+    def _evaluate(self, t: float, rots: NDArray, y: NDArray) -> tuple[State, NDArray, NDArray, NDArray, NDArray]:
         from .joints import mixed_accelerations, wing_motion
 
         a, d, dd = self.angles(t, y)
-        Q, Om, _ = wing_motion(a, d, np.zeros_like(a), self.beta)
+        Q, Om, kappa = wing_motion(a, d, np.zeros_like(a), self.beta)  # (zero accelerations: the rate products)
         b = self.batch
         if b:
             R = np.moveaxis(rots[0], 0, -1).reshape(b + (3, 3))
@@ -600,7 +611,7 @@ class _MixedProblem(_Problem):
             value = _user("aero.generalized_force", self.aero.generalized_force, self.vehicle, st, t)
             gf = _checked_array("aero.generalized_force", value, (b + (12,),), "a generalized force")
         a0, dd_all, act = mixed_accelerations(self.vehicle, st, a, d, dd, self.free, self.hinge, self.g,
-                                              aero=self._inertia_only, t=t, generalized_force=gf)
+                                              aero=self._inertia_only, t=t, generalized_force=gf, kappa=kappa)
         return st, a, d, dd_all, np.concatenate([a0, act.reshape(act.shape[:-2] + (6,))], axis=-1)
 
     def __call__(self, t: float, rots: NDArray, y: NDArray) -> tuple[NDArray, NDArray]:
