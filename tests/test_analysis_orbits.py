@@ -251,3 +251,23 @@ def test_linearizations_without_passive_support_refuse_a_passive_orbit(bee_passi
         averaged_model(bee_passive)
     with pytest.raises(ValueError, match="hover_controller does not take orbits with passive hinges"):
         hover_controller(bee_passive)
+
+
+@pytest.mark.numpy_only
+def test_full_passive_problem_recovers_the_symmetric_orbit_and_its_multipliers(bee_passive):
+    """The full problem (both wings' passive pitch among its 12 coordinates) started on the symmetric passive
+    orbit is already trimmed; its monodromy splits into a longitudinal and a lateral block, so every symmetric
+    multiplier is one of the full ones."""
+    from fwmav.analysis import floquet
+
+    o = bee_passive
+    free = ("stroke_amplitude", "stroke_offset", "stroke_amplitude_difference", "stroke_offset_difference")
+    fam4, p4 = o.family.with_free(free, o.params)
+    full = hover_orbit(BEE.vehicle, fam4, p4, aero=BEE_AERO, period=o.period, passive=("pitch",), hinge=BEE.hinge,
+                       steps_per_period=BEE_STEPS, symmetric=False, guess=o.state)
+    assert full.success and full.nit == 0 and full.residual <= 1e-10, full.message
+    assert full.coordinates[8:] == ("wing_pitch_L", "wing_pitch_R", "wing_pitch_rate_L", "wing_pitch_rate_R")
+    mu_full = floquet(full).multipliers
+    assert mu_full.size == 12
+    for mu in floquet(o).multipliers:
+        assert np.min(np.abs(mu_full - mu)) < 1e-5 * max(1.0, abs(mu)), (mu, mu_full)
