@@ -324,3 +324,28 @@ def test_stop_width_makes_the_stop_torque_smooth_and_its_energy_consistent():
                                JointLaw(upper=0.4, stop_stiffness=1.0).torque(x, 0 * x))
     with pytest.raises(ValueError, match="stop_width must be >= 0"):
         JointLaw(stop_width=-0.1)
+
+
+@pytest.mark.numpy_only
+def test_undamped_hinge_loses_the_energy_rk4_loses_on_an_oscillator():
+    """The estimate of docs/theory.md ("How closely the energy balance closes") against an exact case: a wing
+    whose centre of mass is at the hinge, inertia diagonal, on a pitch spring, the torso 1e9 times heavier, is
+    the oscillator I psi'' = -k (psi - rest). RKMK4 on a rotation about a fixed axis is classical RK4 on the
+    angle, whose energy factor per step is |R(i w h)|^2 = 1 - (w h)^6/72 + (w h)^8/576 + O(h^10)."""
+    I = np.diag([2e-12, 3e-12, 1e-12])
+    wing = fw.Wing(1e-6, I, (0.0, 0.0, 0.0), (0.0, 2e-3, 0.0))
+    veh = fw.Vehicle(fw.RigidBody(1e3, 1e-3 * np.eye(3)), wing)
+    k = 2e-6
+    w = np.sqrt(k / I[1, 1])
+    hinge = Hinge(pitch=JointLaw(stiffness=k, rest=np.pi / 2))
+    a0 = np.array([[0.0, 0.0, np.pi / 2 + 0.3]] * 2)
+    Q0, Om0, _ = wing_motion(a0, 0 * a0, 0 * a0)
+    st = fw.State(np.eye(3), np.zeros(3), Q0, np.zeros(3), np.zeros(3), Om0)
+    period = 2 * np.pi / w
+    for n in (50, 100):
+        h = period / n
+        tr = fw.simulate(veh, st, period, h, hinge=hinge, gravity=0.0)
+        E = tr.energy()  # (the run's gravity, 0 here)
+        wh = w * h
+        predicted = (1 - wh**6 / 72 + wh**8 / 576) ** n - 1
+        assert abs((E[-1] - E[0]) / E[0] / predicted - 1) < 1e-5, (n, (E[-1] - E[0]) / E[0], predicted)  # 2e-8, 8e-8
