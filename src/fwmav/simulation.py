@@ -507,7 +507,6 @@ def _check_joints(passive: Any, hinge: Any, kinematics: Any, feedback: Any, wing
                   batch: tuple[int, ...]) -> NDArray | None:
     """Validate ``passive``/``hinge``; the mask of passive angles in mixed mode, else None."""
     from .joints import Hinge, passive_mask
-    from .kinematics import Flapping
 
     if hinge is not None:
         if not isinstance(hinge, Hinge):
@@ -523,8 +522,7 @@ def _check_joints(passive: Any, hinge: Any, kinematics: Any, feedback: Any, wing
                              "name the passive angles (passive=('pitch',))")
         return None
     mask = passive_mask(passive)
-    laws = isinstance(kinematics, Flapping) or (hasattr(kinematics, "wing_angles")
-                                                and hasattr(kinematics, "stroke_plane_angle"))
+    laws = hasattr(kinematics, "wing_angles") and hasattr(kinematics, "stroke_plane_angle")  # Flapping, or a stack
     if kinematics is None or feedback is not None or not laws:
         raise TypeError("passive angles need kinematics=fwmav.kinematics.Flapping (its angle laws prescribe the "
                         "other angles; or a stack of them, fwmav.analysis.StackedKinematics); state-feedback "

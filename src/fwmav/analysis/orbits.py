@@ -244,11 +244,9 @@ class _Joints:
     """
 
     def __init__(self, passive: Any, hinge: Any, full: bool, period: float) -> None:
-        from ..joints import ANGLES, Hinge, passive_mask, rest_angles
+        from ..joints import ANGLES, passive_mask, rest_angles
 
-        if not isinstance(hinge, Hinge):
-            raise TypeError(f"passive angles need a hinge (a fwmav.Hinge), got {type(hinge).__name__}")
-        if hinge.batch_shape:
+        if hinge.batch_shape:  # (its type is checked by simulation._check_joints)
             raise ValueError(f"hover_orbit trims one vehicle; hinge has batch shape {hinge.batch_shape}")
         self.passive, self.hinge = tuple(passive), hinge
         self.free = np.flatnonzero(passive_mask(passive))
@@ -577,15 +575,11 @@ def hover_orbit(vehicle: Vehicle, family: Callable[[NDArray], Any], p0: ArrayLik
         raise ValueError(f"guess must be one state, got batch shape {guess.batch_shape}")
 
     if passive is not None:
-        from ..kinematics import Flapping
         from ..simulation import _check_joints
 
         if hinge is None:
             raise ValueError("passive angles need hinge=fwmav.Hinge(...), the joint laws that hold them")
-        if not isinstance(family(p0), Flapping):
-            raise TypeError("with passive angles family(p) must return a fwmav.kinematics.Flapping (its angle "
-                            "laws prescribe the other angles)")
-        _check_joints(passive, hinge, family(p0), None, None, ())
+        _check_joints(passive, hinge, family(p0), None, None, ())  # (family(p) must have angle laws)
         passive = tuple(passive) if not isinstance(passive, str) else (passive,)
     elif hinge is not None:
         raise ValueError("hinge given without passive angles: name them (passive=('pitch',))")
