@@ -19,6 +19,7 @@ import sys
 import tempfile
 import time
 from collections.abc import Callable
+from dataclasses import replace
 
 import numpy as np
 from common import ROOT, machine, states, to_vehicle, vehicle_params
@@ -116,31 +117,28 @@ def single(steps: int, smoke: bool) -> list[dict]:
         ref = timings(loop)
         rows.append({"case": "mj_step from Python (reference)", "min_us": 1e6 * ref[0] / steps,
                      "median_us": 1e6 * ref[1] / steps})
-    cases = {
-        "robot, vacuum, torque-driven": lambda: fw.simulate(veh, one, steps * dt, dt, save_every=steps),
-        "drosophila, shape + quasi-steady (32 strips)": lambda: fw.simulate(
-            fly.vehicle, orb.state, steps * orb.period / 120, orb.period / 120, kinematics=orb.kinematics,
-            aero=fly.aero, save_every=steps),
+    bee = fw.presets.robobee()
+    T = 1.0 / bee.frequency
+    bee_aero = replace(bee.aero, rotational_damping=5.0)
+    cases: dict[str, Callable[[int], Callable[[], object]]] = {  # n steps -> a run
+        "robot, vacuum, torque-driven": lambda n: lambda: fw.simulate(veh, one, n * dt, dt, save_every=n),
+        "drosophila, shape + quasi-steady (32 strips)": lambda n: lambda: fw.simulate(
+            fly.vehicle, orb.state, n * orb.period / 120, orb.period / 120, kinematics=orb.kinematics,
+            aero=fly.aero, save_every=n),
+        f"robobee, mixed: passive pitch + quasi-steady ({bee.aero.n_elements} strips)": lambda n: lambda: fw.simulate(
+            bee.vehicle, bee.initial_state, n * T / 200, T / 200, kinematics=bee.kinematics, aero=bee_aero,
+            passive=("pitch",), hinge=bee.hinge, save_every=n),
     }
-    for name in cases:
+    for name, run_of in cases.items():
         for path in ("compiled", "numpy"):
             n = steps if path == "compiled" else max(2, steps // (10 if smoke else 20))
-            f = cases[name] if path == "compiled" else _shorter(name, n, veh, one, dt, fly, orb)
-            t = timings(on(path, f))
+            t = timings(on(path, run_of(n)))
             row = {"case": f"{name} [{path}]", "min_us": 1e6 * t[0] / n, "median_us": 1e6 * t[1] / n}
             if ref is not None:
                 row["ratio_min"] = row["min_us"] / (1e6 * ref[0] / steps)
                 row["ratio_median"] = row["median_us"] / (1e6 * ref[1] / steps)
             rows.append(row)
     return rows
-
-
-def _shorter(name: str, n: int, veh, one, dt, fly, orb) -> Callable[[], object]:
-    """The NumPy path runs fewer steps (it is ~100x slower); per-step figures are comparable."""
-    if name.startswith("robot"):
-        return lambda: fw.simulate(veh, one, n * dt, dt, save_every=n)
-    return lambda: fw.simulate(fly.vehicle, orb.state, n * orb.period / 120, orb.period / 120,
-                               kinematics=orb.kinematics, aero=fly.aero, save_every=n)
 
 
 def batched(N: int, steps: int) -> list[dict]:
@@ -237,7 +235,7 @@ def adaptive_vs_dop853(rtols: list[float]) -> list[dict]:
         R, x, Q, xi = unpack(y)
         rot[0, 0], rot[0, 1], rot[0, 2] = R.ravel(), Q[0].ravel(), Q[1].ravel()
         vec[0] = np.concatenate([x, xi])
-        C.evaluate(False, P, tau6, ap, elem, 9.81, rot, vec, kin, rates, dy, wt)
+        C.evaluate(C.MODE_TORQUE, P, tau6, ap, elem, 9.81, rot, vec, kin, rates, dy, wt)
         om, OL, OR = rates[0]
         return np.concatenate([(R @ hat(om)).ravel(), dy[0, :3], (Q[0] @ hat(OL)).ravel(),
                                (Q[1] @ hat(OR)).ravel(), dy[0, 3:]])

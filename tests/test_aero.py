@@ -403,3 +403,15 @@ def test_compiled_dickinson_polynomials_match_numpy():
         np.testing.assert_allclose(got, ref(alpha), rtol=3e-14, atol=0)
     # the series are the Taylor coefficients of cos and sin (a wrong sign or factorial shows here)
     assert co._COS_SERIES[:3] == (1.0, -0.5, 1 / 24) and co._SIN_SERIES[:3] == (1.0, -1 / 6, 1 / 120)
+
+
+@pytest.mark.parametrize("r1, r2", [(0.5, None), (0.45, 0.53), (0.4508, 0.5331), (0.62, None)])
+def test_beta_planform_moments_in_closed_form_equal_quadrature(r1, r2):
+    """A beta chord's moments (binomial theorem and Euler's Beta integral) equal adaptive quadrature of the
+    same chord function (``Planform.custom``) to 1e-12, for the powers of the chord and of r the models use."""
+    pf = fw.Planform.beta(SPAN, CHORD, r1, r2, root_offset=0.0015)
+    same = fw.Planform.custom(SPAN, lambda eta: pf.chord_fn(eta), root_offset=0.0015)
+    for k in range(4):
+        for m in (1, 2, 3):
+            assert pf.moment(k, m) == pytest.approx(same.moment(k, m), rel=1e-12)
+    assert pf.area == pytest.approx(SPAN * CHORD, rel=1e-13)

@@ -78,7 +78,7 @@ def _evaluate(shape, vehicle, state, aero=None, torques=None, kin=None):
                                                    np.asarray(state.Omega).reshape(N, 6)], axis=-1))
         kin = np.zeros((1, 30))
     rates, dy, wt = np.zeros((N, rot.shape[1], 3)), np.zeros((N, vec.shape[1])), np.zeros((N, 6))
-    C.evaluate(shape, P, tau, ap, elem, 9.81, rot, vec, kin, rates, dy, wt)
+    C.evaluate(C.MODE_SHAPE if shape else C.MODE_TORQUE, P, tau, ap, elem, 9.81, rot, vec, kin, rates, dy, wt)
     return dy[:, 3:], wt
 
 
@@ -130,6 +130,71 @@ def test_quasi_steady_accelerations_equal_numpy(name, variant, rng):
     acc = fw.accelerations(pre.vehicle, st, aero=aero)
     got_t, _ = _evaluate(False, pre.vehicle, st, aero=aero)
     assert _rel(got_t, acc) <= 1e-12
+
+
+@pytest.mark.parametrize("free", [(False, False, True), (False, True, True), (True, False, False)])
+def test_mixed_mode_accelerations_and_torques_equal_numpy(free, rng):
+    """Mixed mode (passive angles on joint laws, with aerodynamics): the compiled field equals
+    ``fwmav.mixed_accelerations`` on 30 random states, angles, joint laws and tilts."""
+    from fwmav.joints import hinge_rows, wing_motion
+    from fwmav.kinematics import _rot
+
+    pre = fw.presets.robobee()
+    N = 30
+    beta = 0.3
+    a = rng.uniform(-1.0, 1.0, (N, 2, 3))
+    d, dd = rng.normal(size=(N, 2, 3)) * 300, rng.normal(size=(N, 2, 3)) * 3e5
+    law = fw.JointLaw(stiffness=rng.uniform(0.5, 2, N) * 1e-6, damping=rng.uniform(0, 1, N) * 1e-9,
+                      rest=rng.uniform(-0.3, 0.3, N), lower=-0.4, upper=0.5, stop_stiffness=1e-5, stop_damping=1e-8,
+                      stop_width=0.05)
+    hinge = fw.Hinge(stroke=law, deviation=law, pitch=law, stroke_plane_angle=beta)
+    Q, Om, _ = wing_motion(a, d, 0 * a, beta)
+    st = fw.State(fw.lie.exp_so3(rng.normal(size=(N, 3))), rng.normal(size=(N, 3)), Q,
+                  rng.normal(size=(N, 3)) * 0.5, rng.normal(size=(N, 3)) * 5, Om)
+    a0, acc, act = fw.mixed_accelerations(pre.vehicle, st, a, d, dd, np.array(free), hinge, aero=pre.aero)
+
+    c = fw.dynamics.constants(pre.vehicle, fw.dynamics.wing_inertia(pre.vehicle, pre.aero))
+    P = C.pack_constants(c, (N,))
+    ap, elem = C.pack_aero(pre.aero, pre.vehicle)
+    jp = C.pack_joints([float(f) for f in free], fw.dynamics._rows(_rot(1, np.asarray(beta)), 2), hinge_rows(hinge),
+                       (N,))
+    fidx = np.flatnonzero(free)
+    vec = np.ascontiguousarray(np.concatenate([st.x, st.v, st.omega, a[:, 0, fidx], a[:, 1, fidx], d[:, 0, fidx],
+                                               d[:, 1, fidx]], axis=-1))
+    kin = np.zeros((N, 30))
+    kin[:, :18] = np.stack([a, d, dd], axis=-1).reshape(N, 18)
+    rot = np.ascontiguousarray(np.asarray(st.R).reshape(N, 1, 9))
+    rates, dy, wt = np.zeros((N, 1, 3)), np.zeros((N, vec.shape[1])), np.zeros((N, 6))
+    C.evaluate(C.MODE_MIXED, P, jp, ap, elem, 9.81, rot, vec, kin, rates, dy, wt)
+    nf = len(fidx)
+    assert _rel(dy[:, 3:9], a0) <= 1e-12
+    np.testing.assert_array_equal(dy[:, 9:9 + 2 * nf], vec[:, 9 + 2 * nf:])
+    assert _rel(dy[:, 9 + 2 * nf:], np.concatenate([acc[:, 0, fidx], acc[:, 1, fidx]], axis=-1)) <= 1e-12
+    assert _rel(wt, act.reshape(N, 6)) <= 1e-12
+
+
+def test_mixed_mode_1000_steps_and_a_stiffness_sweep_equal_numpy():
+    """RoboBee's passive pitch with aerodynamics: 1000 compiled steps equal the NumPy path's to 1e-10 (states,
+    passive angles, actuator torques), and a batch of four flexure stiffnesses equals it too."""
+    from dataclasses import replace
+
+    pre = fw.presets.robobee()
+    T = 1.0 / pre.frequency
+    aero = replace(pre.aero, rotational_damping=5.0)
+    kw = dict(vehicle=pre.vehicle, state0=pre.initial_state, duration=5 * T, dt=T / 200, kinematics=pre.kinematics,
+              aero=aero, passive=("pitch",), hinge=pre.hinge)
+    a, b = both(**kw)
+    assert_same(a, b, 1e-10)
+    for f in ("joint_angles", "joint_torques"):
+        x, y = getattr(a, f), getattr(b, f)
+        assert np.abs(x - y).max() <= 1e-10 * np.abs(y).max(), f
+    k = np.asarray(pre.hinge.pitch.stiffness) * np.array([0.5, 1.0, 2.0, 4.0])
+    sweep = replace(pre.hinge, pitch=replace(pre.hinge.pitch, stiffness=k))
+    a, b = both(**{**kw, "duration": T, "hinge": sweep})
+    assert a.batch_shape == (4,)
+    assert_same(a, b, 1e-10)
+    amp = np.ptp(a.joint_angles[:, :, 0, 2], axis=0)
+    assert np.all(np.diff(amp) < 0)  # a stiffer flexure pitches less
 
 
 # --------------------------------------------------------------------------- trajectories

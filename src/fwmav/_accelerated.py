@@ -48,15 +48,15 @@ def plan(prob: Any, adaptive: bool, t_eval: Any = None, events: Any = None) -> t
         return None, reason
     if callable(prob.torques):
         return None, "wing_torques is a user callable (t, state)"
-    if getattr(prob, "mixed", False):
-        return None, "mixed mode (passive wing angles) runs on the NumPy path"
-    if getattr(prob, "hinge", None) is not None:
-        return None, "joint laws (hinge) run on the NumPy path"
+    mixed = getattr(prob, "mixed", False)
+    if getattr(prob, "hinge", None) is not None and not mixed:
+        return None, "joint laws (hinge) of a torque-driven run run on the NumPy path"
     why = compilable_aero(prob.aero)
     if why is not None:
         return None, why
-    if adaptive and prob.shape_mode:
-        return None, "an adaptive shape-driven run evaluates the wing motion at stage times not known ahead"
+    if adaptive and (prob.shape_mode or mixed):
+        return None, (f"an adaptive {'mixed-mode' if mixed else 'shape-driven'} run evaluates the wing motion at "
+                      "stage times not known ahead")
     if t_eval is not None or events:
         return None, "t_eval and events use the dense output of the NumPy solver"
     be = _jit.backend()
@@ -94,6 +94,9 @@ class _Packed:
         tau = np.zeros((1, 6)) if prob.torques is None else np.broadcast_to(
             np.asarray(prob.torques, dtype=float), prob.batch + (2, 3)).reshape(-1, 6)
         self.tau = np.array(tau, dtype=float, order="C")  # (writable copies: one compiled signature)
+        if prob.mode == "mixed":  # the joint row takes the torques' place
+            self.tau = be.pack_joints(prob.free_flags, prob.P, prob.hinge_params, prob.batch)
+        self.mode = {"torque": be.MODE_TORQUE, "shape": be.MODE_SHAPE, "mixed": be.MODE_MIXED}[prob.mode]
         self.ap, self.elem = be.pack_aero(prob.aero, prob.vehicle)
         self.A, self.b, self.c, self.e, self.cg = be.pack_tableau(tab)
 
@@ -153,6 +156,22 @@ def _tabulate(prob: Any, times: NDArray) -> NDArray:
     return np.ascontiguousarray(np.concatenate(parts, axis=-1))
 
 
+def _tabulate_angles(prob: Any, times: NDArray) -> NDArray:
+    """Mixed mode: the prescribed angle laws at ``times`` as rows ``(m, 1 or B, 30)`` (the first 18: wing, angle,
+    derivative)."""
+    from .simulation import CallableError, _user
+
+    arr = np.asarray(_user("kinematics", prob.flapping.wing_angles, times), dtype=float)
+    m = times.shape[0]
+    if arr.shape[:1] != (m,):  # a stack of laws: (B, m, 2, 3, 3)
+        arr = np.moveaxis(arr, 1, 0)
+    if not np.isfinite(arr).all():
+        raise CallableError("kinematics", "returned non-finite angles")
+    out = np.zeros((m, arr[0].size // 18, 30))
+    out[..., :18] = arr.reshape(m, -1, 18)
+    return out
+
+
 # --------------------------------------------------------------------------- fixed step
 
 
@@ -178,7 +197,8 @@ def run_fixed(be: Any, prob: Any, tab: Any, rots: NDArray, y: NDArray, dt: float
         return min(k * dt, duration)
 
     per_save = B * (k_rot * 9 + n_vec + 6) * 8
-    per_step_table = (s + 1) * 30 * 8 * (B if prob.shape_mode else 0)
+    tabulated = prob.mode != "torque"
+    per_step_table = (s + 1) * 30 * 8 * (B if tabulated else 0)
     chunk = max(1, min(CHUNK_STEPS, CHUNK_VEHICLE_STEPS // B,
                        CHUNK_BYTES // max(1, per_save // save_every + per_step_table)))
     k = 0
@@ -199,12 +219,12 @@ def run_fixed(be: Any, prob: Any, tab: Any, rots: NDArray, y: NDArray, dt: float
         times = np.minimum(steps * dt, duration)
         h = np.diff(times)
         n = k_end - k
-        if prob.shape_mode:
+        if tabulated:
             stage_t = times[:-1, None] + c[None, :] * h[:, None]
             all_t = np.concatenate([stage_t.ravel(), times[1:]])
             uniq, inv = np.unique(all_t, return_inverse=True)
             try:
-                table = _tabulate(prob, uniq)
+                table = _tabulate(prob, uniq) if prob.shape_mode else _tabulate_angles(prob, uniq)
             except CallableError:
                 break
             rows = np.ascontiguousarray(inv[:n * s].reshape(n, s))
@@ -221,7 +241,7 @@ def run_fixed(be: Any, prob: Any, tab: Any, rots: NDArray, y: NDArray, dt: float
         failed = np.full(B, -1, dtype=np.int64)
         start_rot, start_vec = rot.copy(), vec.copy()
         try:
-            steps_of(prob.shape_mode, pk.P, pk.tau, pk.ap, pk.elem, prob.g, rot, vec, times, table, rows,
+            steps_of(pk.mode, pk.P, pk.tau, pk.ap, pk.elem, prob.g, rot, vec, times, table, rows,
                      end_rows, save_row, pk.A, pk.b, pk.cg, out_rot, out_vec, out_wt, failed)
         except (ZeroDivisionError, OverflowError, FloatingPointError):  # a singular mass matrix: the NumPy loop
             rot, vec = start_rot, start_vec  # redoes this chunk and reports the failure where it happens
@@ -232,7 +252,7 @@ def run_fixed(be: Any, prob: Any, tab: Any, rots: NDArray, y: NDArray, dt: float
             if k_fail:
                 keep = save_row[:k_fail]
                 m = int((keep >= 0).sum())
-                steps_of(prob.shape_mode, pk.P, pk.tau, pk.ap, pk.elem, prob.g, rot, vec, times[:k_fail + 1],
+                steps_of(pk.mode, pk.P, pk.tau, pk.ap, pk.elem, prob.g, rot, vec, times[:k_fail + 1],
                                table, rows, end_rows, save_row, pk.A, pk.b, pk.cg, out_rot, out_vec, out_wt, failed)
                 _save(prob, saved, times[1:k_fail + 1][keep >= 0], out_rot[:m], out_vec[:m], out_wt[:m], table,
                       end_rows[:k_fail][keep >= 0])
@@ -265,6 +285,8 @@ def _save(prob: Any, saved: Any, t: NDArray, out_rot: NDArray, out_vec: NDArray,
         rows = table[end_rows]
         tau = np.moveaxis(out_wt, 1, -1).reshape((m, 6) + b)
         extra = (tau, rows[..., :18].reshape((m,) + kb + (2, 3, 3)), rows[..., 18:24].reshape((m,) + kb + (2, 3)))
+    elif prob.mode == "mixed":
+        extra = prob.records(table[end_rows], v, out_wt)
     saved.add(t.tolist(), r, v, extra)
 
 
@@ -299,7 +321,7 @@ def run_adaptive(be: Any, prob: Any, tab: Any, rots: NDArray, y: NDArray, durati
         out_vec = np.empty((ADAPTIVE_ROWS, B, n_vec))
         control[11] = 0
         try:
-            m = be.adaptive_steps(False, False, pk.P, pk.tau, pk.ap, pk.elem, prob.g, rot, vec, control, pk.A, pk.b,
+            m = be.adaptive_steps(pk.mode, False, pk.P, pk.tau, pk.ap, pk.elem, prob.g, rot, vec, control, pk.A, pk.b,
                                   pk.e, tab.order, tab.fsal, save_every, out_t, out_rot, out_vec, K0, L0)
         except (ZeroDivisionError, OverflowError, FloatingPointError):  # a singular mass matrix
             m = int(control[11])

@@ -29,12 +29,14 @@ from typing import Any
 
 import numba
 import numpy as np
-from numba import njit, prange
+from numba import literally, njit, prange, types
 from numba.extending import overload, register_jitable
 
 from . import _jit
 from . import _rows as R_
 from . import dynamics as dyn
+from . import joints as jt
+from . import kinematics as kn
 from . import lie as _lie  # noqa: F401  (records the Lie kernels)
 from .aero import coefficients as co
 from .aero import quasi_steady as qs
@@ -146,6 +148,16 @@ def pack_aero(aero: Any, vehicle: Any) -> tuple[np.ndarray, np.ndarray]:
     if aero.wind is not None:
         p[13:16] = np.asarray(aero.wind, dtype=float)
     return p, np.ascontiguousarray(elem, dtype=float)
+
+
+def pack_joints(free: Any, P: tuple, hinge_params: list, batch: tuple[int, ...]) -> np.ndarray:
+    """Mixed mode's joint row ``(1 or B, N_JOINT)``: passive flags, stroke-plane tilt, joint laws (batched laws
+    give one row per vehicle)."""
+    comps = [np.asarray(x, dtype=float) for x in (*free, *P, *hinge_params)]
+    if all(a.ndim == 0 for a in comps):
+        return np.array([comps], dtype=float).reshape(1, N_JOINT)
+    full = np.stack(np.broadcast_arrays(*comps), axis=-1)
+    return np.array(np.broadcast_to(full, batch + (N_JOINT,)).reshape(-1, N_JOINT), order="C")
 
 
 def pack_tableau(tab: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, bool]:
@@ -271,39 +283,118 @@ def _quasi_steady(ap: Any, elem: Any, c: dyn.Constants, R: tuple, QL: tuple, QR:
 # --------------------------------------------------------------------------- the vector field
 
 
-@register_jitable(**OPTIONS)
-def _field(shape: bool, c: dyn.Constants, tau: Any, ap: Any, elem: Any, g: float, rot: Any, vec: Any,
-           kin: Any, rates: Any, dy: Any, wt: Any) -> None:
-    """The Lie system of one vehicle: ``rates (k, 3)``, ``dy (n,)`` at ``rot (k, 9)``, ``vec (n,)``.
+#: The modes of a run, a compile-time constant of the loops (``numba.literally``): each mode compiles only its
+#: own vector field.
+MODE_TORQUE, MODE_SHAPE, MODE_MIXED = 0, 1, 2
+#: Mixed mode's joint row (in place of the torques): passive flags (3), the stroke-plane tilt ``P`` (9) and the
+#: joint laws (48, :func:`fwmav.joints.hinge_rows`).
+N_JOINT = 60
 
-    Shape-driven (``shape``): ``kin`` holds ``Q_L, Q_R, Omega_L, Omega_R, Omega_dot_L, Omega_dot_R`` (30) at
-    this time and ``wt`` receives the actuator torques (6). Torque-driven: ``tau`` are the joint torques.
-    """
+
+@register_jitable(**OPTIONS)
+def _wing_forces(c: dyn.Constants, ap: Any, elem: Any, R: tuple, QL: tuple, QR: tuple, v: tuple, omega: tuple,
+                 OmL: tuple, OmR: tuple) -> tuple[tuple, tuple]:
+    """The quasi-steady generalized force (torso rows, wing rows), zeros without aerodynamics."""
+    if ap[0] != 0.0:
+        return _quasi_steady(ap, elem, c, R, QL, QR, v, omega, OmL, OmR)
+    return ZERO6, ZERO6
+
+
+@register_jitable(**OPTIONS)
+def _field_torque(mode: int, c: dyn.Constants, tau: Any, ap: Any, elem: Any, g: float, rot: Any, vec: Any,
+                  kin: Any, rates: Any, dy: Any, wt: Any) -> None:
+    """Torque-driven: rotations ``R, Q_L, Q_R``, vectors ``x, v, omega, Omega_L, Omega_R``; ``tau``: the joint
+    torques (6)."""
+    R, QL, QR = _c9(rot[0], 0), _c9(rot[1], 0), _c9(rot[2], 0)
+    v, omega, OmL, OmR = _c3(vec, 3), _c3(vec, 6), _c3(vec, 9), _c3(vec, 12)
+    f0, fa = _wing_forces(c, ap, elem, R, QL, QR, v, omega, OmL, OmR)
+    fw = (tau[0] + fa[0], tau[1] + fa[1], tau[2] + fa[2], tau[3] + fa[3], tau[4] + fa[4], tau[5] + fa[5])
+    acc = dyn.torque_driven(c, QL, QR, v, omega, OmL, OmR, (R[6], R[7], R[8]), g, f0, fw)
+    _put3(dy, 0, R_.mv(R, v))
+    for j in range(12):
+        dy[3 + j] = acc[j]
+    _put3(rates[0], 0, omega)
+    _put3(rates[1], 0, OmL)
+    _put3(rates[2], 0, OmR)
+
+
+@register_jitable(**OPTIONS)
+def _field_shape(mode: int, c: dyn.Constants, tau: Any, ap: Any, elem: Any, g: float, rot: Any, vec: Any,
+                 kin: Any, rates: Any, dy: Any, wt: Any) -> None:
+    """Shape-driven: rotation ``R``, vectors ``x, v, omega``; ``kin`` holds ``Q_L, Q_R, Omega_L, Omega_R,
+    Omega_dot_L, Omega_dot_R`` (30) at this time and ``wt`` receives the actuator torques (6)."""
     R = _c9(rot[0], 0)
     v, omega = _c3(vec, 3), _c3(vec, 6)
-    if shape:
-        QL, QR, OmL, OmR = _c9(kin, 0), _c9(kin, 9), _c3(kin, 18), _c3(kin, 21)
-    else:
-        QL, QR, OmL, OmR = _c9(rot[1], 0), _c9(rot[2], 0), _c3(vec, 9), _c3(vec, 12)
-    Gamma = (R[6], R[7], R[8])
-    f0 = ZERO6
-    fw = (tau[0], tau[1], tau[2], tau[3], tau[4], tau[5])
-    if ap[0] != 0.0:
-        f0, fa = _quasi_steady(ap, elem, c, R, QL, QR, v, omega, OmL, OmR)
-        fw = (fw[0] + fa[0], fw[1] + fa[1], fw[2] + fa[2], fw[3] + fa[3], fw[4] + fa[4], fw[5] + fa[5])
+    QL, QR, OmL, OmR = _c9(kin, 0), _c9(kin, 9), _c3(kin, 18), _c3(kin, 21)
+    f0, fw = _wing_forces(c, ap, elem, R, QL, QR, v, omega, OmL, OmR)
+    out = dyn.shape_driven(c, QL, QR, v, omega, OmL, OmR, _c3(kin, 24), _c3(kin, 27), (R[6], R[7], R[8]), g, f0,
+                           fw)
     _put3(dy, 0, R_.mv(R, v))
+    for j in range(6):
+        dy[3 + j] = out[j]
+        wt[j] = out[6 + j]
     _put3(rates[0], 0, omega)
-    if shape:
-        out = dyn.shape_driven(c, QL, QR, v, omega, OmL, OmR, _c3(kin, 24), _c3(kin, 27), Gamma, g, f0, fw)
-        for j in range(6):
-            dy[3 + j] = out[j]
-            wt[j] = out[6 + j]
-    else:
-        acc = dyn.torque_driven(c, QL, QR, v, omega, OmL, OmR, Gamma, g, f0, fw)
-        for j in range(12):
-            dy[3 + j] = acc[j]
-        _put3(rates[1], 0, OmL)
-        _put3(rates[2], 0, OmR)
+
+
+@register_jitable(**OPTIONS)
+def _field_mixed(mode: int, c: dyn.Constants, tau: Any, ap: Any, elem: Any, g: float, rot: Any, vec: Any,
+                 kin: Any, rates: Any, dy: Any, wt: Any) -> None:
+    """Mixed: rotation ``R``, vectors ``x, v, omega``, the passive angles of each wing and their rates; ``kin``
+    holds the prescribed angle laws (wing, angle, derivative: 18) at this time, ``tau`` the joint row
+    (:data:`N_JOINT`); ``wt`` receives the actuator torques on the prescribed angles (6)."""
+    jp = tau
+    R = _c9(rot[0], 0)
+    v, omega = _c3(vec, 3), _c3(vec, 6)
+    nf = 0
+    for k in range(3):
+        if jp[k] != 0.0:
+            nf += 1
+    a, d, dd = np.empty(6), np.empty(6), np.empty(6)
+    for w in range(2):
+        j = 0
+        for k in range(3):
+            i, o = 3 * w + k, 9 * w + 3 * k
+            a[i], d[i], dd[i] = kin[o], kin[o + 1], kin[o + 2]
+            if jp[k] != 0.0:
+                a[i], d[i] = vec[9 + w * nf + j], vec[9 + (2 + w) * nf + j]
+                j += 1
+    QL, QR, OmL, OmR, JL, JR, kL, kR = kn.wing_frames((a[0], a[1], a[2]), (d[0], d[1], d[2]), (a[3], a[4], a[5]),
+                                                      (d[3], d[4], d[5]), _c9(jp, 3))
+    f0, fw = _wing_forces(c, ap, elem, R, QL, QR, v, omega, OmL, OmR)
+    a0, acc, act, _ = jt.mixed_rows(c, QL, QR, OmL, OmR, JL, JR, kL, kR, v, omega, (R[6], R[7], R[8]), g, f0, fw,
+                                    a, d, dd, jp[0:3], jp[12:])
+    _put3(dy, 0, R_.mv(R, v))
+    for j in range(6):
+        dy[3 + j] = a0[j]
+        wt[j] = act[j]
+    j = 0
+    for w in range(2):
+        for k in range(3):
+            if jp[k] != 0.0:
+                dy[9 + j] = d[3 * w + k]
+                dy[9 + 2 * nf + j] = acc[3 * w + k]
+                j += 1
+    _put3(rates[0], 0, omega)
+
+
+def _field(mode: int, c: Any, tau: Any, ap: Any, elem: Any, g: float, rot: Any, vec: Any, kin: Any, rates: Any,
+           dy: Any, wt: Any) -> None:
+    """The Lie system of one vehicle in mode ``mode`` (a literal): ``rates (k, 3)``, ``dy (n,)`` at
+    ``rot (k, 9)``, ``vec (n,)``; resolved at compile time to one of the three fields."""
+    raise NotImplementedError("compiled only")
+
+
+@overload(_field, prefer_literal=True, jit_options=OPTIONS)
+def _field_of_mode(mode, c, tau, ap, elem, g, rot, vec, kin, rates, dy, wt):  # noqa: ANN001, ANN202
+    # (no annotations: numba compares this signature with the implementation's, annotations included)
+    if not isinstance(mode, types.IntegerLiteral):
+        return None
+    impl = {MODE_TORQUE: _field_torque, MODE_SHAPE: _field_shape, MODE_MIXED: _field_mixed}[mode.literal_value]
+
+    def field(mode, c, tau, ap, elem, g, rot, vec, kin, rates, dy, wt):  # noqa: ANN001, ANN202
+        impl(mode, c, tau, ap, elem, g, rot, vec, kin, rates, dy, wt)
+
+    return field
 
 
 # --------------------------------------------------------------------------- Lie-group steps
@@ -320,7 +411,7 @@ def _exp_right(out: Any, rot: Any, sigma: Any, scale: float) -> None:
 
 
 @njit(cache=_CACHE, **OPTIONS)
-def _stages(shape: bool, c: dyn.Constants, tau: Any, ap: Any, elem: Any, g: float, h: float, rot: Any,
+def _stages(mode: int, c: dyn.Constants, tau: Any, ap: Any, elem: Any, g: float, h: float, rot: Any,
             vec: Any, A: Any, cg: bool, kin: Any, K: Any, L: Any, first: int, upto: int, rs: Any, ys: Any,
             sig: Any, rates: Any, wt: Any, wt0: Any) -> None:
     """Stages ``first .. upto - 1`` of one step: ``K[i] (k, 3)`` algebra rates and ``L[i] (n,)`` vector rates.
@@ -328,7 +419,7 @@ def _stages(shape: bool, c: dyn.Constants, tau: Any, ap: Any, elem: Any, g: floa
     RKMK: ``R_i = R exp(sigma_i)``, ``sigma_i = h sum_j a_ij K_j``, ``K_i = J_r^{-1}(sigma_i) f_i``.
     Crouch-Grossman: ``R_i = R exp(h a_i1 K_1) ... exp(h a_i,i-1 K_i-1)``, ``K_i = f_i``.
     ``first = 1``: ``K[0]``, ``L[0]`` already hold the first stage (FSAL). ``upto = 1`` evaluates the
-    vector field once, at ``(rot, vec)``. ``wt0``: the actuator torques of stage 0 (shape-driven), ``rates``
+    vector field once, at ``(rot, vec)``. ``wt0``: the actuator torques of stage 0 (shape-driven, mixed), ``rates``
     the raw rates of the last stage evaluated. (The only call of the vector field in this module: each
     call site would compile the whole kernel once more.)
     """
@@ -347,7 +438,7 @@ def _stages(shape: bool, c: dyn.Constants, tau: Any, ap: Any, elem: Any, g: floa
                     _axpy(sig, h * a, K[j])
         if not cg and i > 0:
             _exp_right(rs, rot, sig, 1.0)
-        _field(shape, c, tau, ap, elem, g, rs, ys, kin[i], rates, L[i], wt)
+        _field(mode, c, tau, ap, elem, g, rs, ys, kin[i], rates, L[i], wt)
         if i == 0:
             wt0[:] = wt
         if cg or i == 0:
@@ -404,7 +495,7 @@ def _axpy(y: Any, a: float, x: Any) -> None:
 
 
 @njit(cache=_CACHE, **OPTIONS)
-def _fixed_vehicle(shape: bool, c: dyn.Constants, tb: Any, ap: Any, elem: Any, g: float, r0: Any, y0: Any,
+def _fixed_vehicle(mode: int, c: dyn.Constants, tb: Any, ap: Any, elem: Any, g: float, r0: Any, y0: Any,
                    times: Any, table: Any, kb: int, rows: Any, end_rows: Any, save_row: Any, A: Any, Bw: Any,
                    cg: bool, out_rot: Any, out_vec: Any, out_wt: Any) -> int:
     """One vehicle's fixed steps (in place); the first step whose result is not finite, else -1."""
@@ -423,13 +514,13 @@ def _fixed_vehicle(shape: bool, c: dyn.Constants, tb: Any, ap: Any, elem: Any, g
     for k in range(n + 1):
         if k < n:
             h = times[k + 1] - times[k]
-            if shape:
+            if mode != MODE_TORQUE:
                 for i in range(s):
                     kin[i] = table[rows[k, i], kb]
-            _stages(shape, c, tb, ap, elem, g, h, r0, y0, A, cg, kin, K, L, zero, s, rs, ys, sig, rates, wt, wt0)
+            _stages(mode, c, tb, ap, elem, g, h, r0, y0, A, cg, kin, K, L, zero, s, rs, ys, sig, rates, wt, wt0)
         elif pending >= 0:  # the chunk's last saved point: evaluate there once
             kin[0] = table[end_rows[n - 1], kb]
-            _stages(shape, c, tb, ap, elem, g, 0.0, r0, y0, A, cg, kin, K, L, zero, one, rs, ys, sig, rates, wt,
+            _stages(mode, c, tb, ap, elem, g, 0.0, r0, y0, A, cg, kin, K, L, zero, one, rs, ys, sig, rates, wt,
                     wt0)
         if pending >= 0:
             out_wt[pending] = wt0
@@ -445,19 +536,19 @@ def _fixed_vehicle(shape: bool, c: dyn.Constants, tb: Any, ap: Any, elem: Any, g
         if row >= 0:
             out_rot[row] = r0
             out_vec[row] = y0
-            if shape:
+            if mode != MODE_TORQUE:
                 pending = row
     return -1
 
 
 @njit(cache=_CACHE, **OPTIONS)
-def _fixed_one(b: int, shape: bool, P: Any, tau: Any, ap: Any, elem: Any, g: float, rot: Any, vec: Any,
+def _fixed_one(b: int, mode: int, P: Any, tau: Any, ap: Any, elem: Any, g: float, rot: Any, vec: Any,
                times: Any, table: Any, rows: Any, end_rows: Any, save_row: Any, A: Any, Bw: Any, cg: bool,
                out_rot: Any, out_vec: Any, out_wt: Any, failed: Any) -> None:
     """Vehicle ``b`` of :func:`fixed_steps`."""
     c = _constants(P[b if P.shape[0] > 1 else 0])
     r0, y0 = rot[b].copy(), vec[b].copy()
-    failed[b] = _fixed_vehicle(shape, c, tau[b if tau.shape[0] > 1 else 0], ap, elem, g, r0, y0, times, table,
+    failed[b] = _fixed_vehicle(mode, c, tau[b if tau.shape[0] > 1 else 0], ap, elem, g, r0, y0, times, table,
                                b if table.shape[1] > 1 else 0, rows, end_rows, save_row, A, Bw, cg,
                                out_rot[:, b], out_vec[:, b], out_wt[:, b])
     rot[b] = r0
@@ -465,36 +556,40 @@ def _fixed_one(b: int, shape: bool, P: Any, tau: Any, ap: Any, elem: Any, g: flo
 
 
 @njit(cache=_CACHE, **OPTIONS)
-def fixed_steps(shape: bool, P: Any, tau: Any, ap: Any, elem: Any, g: float, rot: Any, vec: Any, times: Any,
+def fixed_steps(mode: int, P: Any, tau: Any, ap: Any, elem: Any, g: float, rot: Any, vec: Any, times: Any,
                 table: Any, rows: Any, end_rows: Any, save_row: Any, A: Any, Bw: Any, cg: bool, out_rot: Any,
                 out_vec: Any, out_wt: Any, failed: Any) -> None:
     """Advance every vehicle ``len(times) - 1`` fixed steps (in place), saving where ``save_row[k] >= 0``.
 
     ``table (m, 1 or B, 30)``: the prescribed wing motion (shape-driven) at the stage times;
     ``rows[k, i]`` its row at stage ``i`` of step ``k`` and ``end_rows[k]`` at ``times[k + 1]``.
-    ``failed[b]``: the first step whose result is not finite (the vehicle then stops), else -1.
+    ``failed[b]``: the first step whose result is not finite (the vehicle then stops), else -1. ``mode``
+    (:data:`MODE_TORQUE`, :data:`MODE_SHAPE`, :data:`MODE_MIXED`) is compiled in: one specialization per mode.
     """
+    literally(mode)
     for b in range(rot.shape[0]):
-        _fixed_one(b, shape, P, tau, ap, elem, g, rot, vec, times, table, rows, end_rows, save_row, A, Bw, cg,
+        _fixed_one(b, mode, P, tau, ap, elem, g, rot, vec, times, table, rows, end_rows, save_row, A, Bw, cg,
                    out_rot, out_vec, out_wt, failed)
 
 
 @njit(cache=_CACHE, parallel=True, **OPTIONS)
-def fixed_steps_parallel(shape: bool, P: Any, tau: Any, ap: Any, elem: Any, g: float, rot: Any, vec: Any,
+def fixed_steps_parallel(mode: int, P: Any, tau: Any, ap: Any, elem: Any, g: float, rot: Any, vec: Any,
                          times: Any, table: Any, rows: Any, end_rows: Any, save_row: Any, A: Any, Bw: Any, cg: bool,
                          out_rot: Any, out_vec: Any, out_wt: Any, failed: Any) -> None:
     """:func:`fixed_steps` with the vehicles shared among numba's threads (``prange``; compiled on first use,
     by a batch run with more than one thread)."""
+    literally(mode)
     for vehicle in prange(rot.shape[0]):
         b = np.int64(vehicle)  # (a prange index is unsigned: mixed with signed ints it would become a float)
-        _fixed_one(b, shape, P, tau, ap, elem, g, rot, vec, times, table, rows, end_rows, save_row, A, Bw, cg,
+        _fixed_one(b, mode, P, tau, ap, elem, g, rot, vec, times, table, rows, end_rows, save_row, A, Bw, cg,
                    out_rot, out_vec, out_wt, failed)
 
 
 @njit(cache=_CACHE, **OPTIONS)
-def evaluate(shape: bool, P: Any, tau: Any, ap: Any, elem: Any, g: float, rot: Any, vec: Any, kin: Any,
+def evaluate(mode: int, P: Any, tau: Any, ap: Any, elem: Any, g: float, rot: Any, vec: Any, kin: Any,
              rates: Any, dy: Any, wt: Any) -> None:
     """The vector field of every vehicle at one time: ``rates (B, k, 3)``, ``dy (B, n)``, ``wt (B, 6)``."""
+    literally(mode)
     A = np.zeros((1, 1))
     zero, one, cg = np.int64(0), np.int64(1), A.shape[0] < 0
     k_rot, n_vec = rot.shape[1], vec.shape[1]
@@ -502,7 +597,7 @@ def evaluate(shape: bool, P: Any, tau: Any, ap: Any, elem: Any, g: float, rot: A
     rs, ys, sig, r, w = np.empty((k_rot, 9)), np.empty(n_vec), np.zeros((k_rot, 3)), np.zeros((k_rot, 3)), np.zeros(6)
     for b in range(rot.shape[0]):
         k1[0] = kin[b if kin.shape[0] > 1 else 0]
-        _stages(shape, _constants(P[b if P.shape[0] > 1 else 0]), tau[b if tau.shape[0] > 1 else 0], ap, elem, g,
+        _stages(mode, _constants(P[b if P.shape[0] > 1 else 0]), tau[b if tau.shape[0] > 1 else 0], ap, elem, g,
                 0.0, rot[b].copy(), vec[b].copy(), A, cg, k1, K, L, zero, one, rs, ys, sig, r, w, wt[b])
         rates[b] = K[0]
         dy[b] = L[0]
@@ -531,19 +626,20 @@ def _norm(atol: float, rtol: float, rot_part: Any, vec_part: Any, scale: Any) ->
 
 
 @njit(cache=_CACHE, **OPTIONS)
-def adaptive_steps(shape: bool, cg: bool, P: Any, tau: Any, ap: Any, elem: Any, g: float, rot: Any, vec: Any,
+def adaptive_steps(mode: int, cg: bool, P: Any, tau: Any, ap: Any, elem: Any, g: float, rot: Any, vec: Any,
                    control: Any, A: Any, Bw: Any, E: Any, order: int, fsal: bool, save_every: int,
                    out_t: Any, out_rot: Any, out_vec: Any, K0: Any, L0: Any) -> int:
     """Adaptive RKMK steps of a torque-driven batch sharing one step (the rules of ``AdaptiveLieSolver``).
 
     ``control``: ``[t, t_bound, h, max_step, rtol, atol, nfev, n_accepted, n_rejected, status, started,
-    rows written]``,
-    updated in place (``h <= 0`` with ``started = 0``: pick the first step). ``shape`` and ``cg`` must be
-    False (they are arguments so that the stage function compiles once for every entry point). ``K0``, ``L0``:
-    the first-stage evaluation at the current point (FSAL), kept between calls. Runs until ``t_bound``, a full
-    output buffer (``out_t``) or a failure (``status``: 1 non-finite error estimate, 2 step-size underflow, 3 non-finite
+    rows written]``, updated in place (``h <= 0`` with ``started = 0``: pick the first step). ``mode`` must be
+    :data:`MODE_TORQUE` and ``cg`` False (arguments, so that the stage function is the fixed-step loops').
+    ``K0``, ``L0``: the first-stage evaluation at the current point (FSAL), kept between calls. Runs until
+    ``t_bound``, a full output buffer (``out_t``) or a failure (``status``: 1 non-finite error estimate,
+    2 step-size underflow, 3 non-finite
     state); returns the number of rows written.
     """
+    literally(mode)
     B, k_rot, n_vec = rot.shape[0], rot.shape[1], vec.shape[1]
     s = A.shape[0]
     t, t_bound, h, max_step = control[0], control[1], control[2], control[3]
@@ -558,7 +654,7 @@ def adaptive_steps(shape: bool, cg: bool, P: Any, tau: Any, ap: Any, elem: Any, 
     rs, ys, sig = np.empty((k_rot, 9)), np.empty(n_vec), np.zeros((k_rot, 3))
     if control[10] == 0.0:
         for b in range(B):
-            _stages(shape, _constants(P[b if P.shape[0] > 1 else 0]), tau[b if tau.shape[0] > 1 else 0], ap, elem,
+            _stages(mode, _constants(P[b if P.shape[0] > 1 else 0]), tau[b if tau.shape[0] > 1 else 0], ap, elem,
                     g, 0.0, rot[b], vec[b], A, cg, kin, K[b], L[b], zero, one, rs, ys, sig, rates, wt, wt0)
             K0[b] = K[b, 0]
             L0[b] = L[b, 0]
@@ -582,7 +678,7 @@ def adaptive_steps(shape: bool, cg: bool, P: Any, tau: Any, ap: Any, elem: Any, 
                     _scale(atol, rtol, vec[b], vec[b])
                 _exp_right(r1, rot[b], K0[b], h0)
                 y1[:] = vec[b] + h0 * L0[b]
-                _stages(shape, _constants(P[b if P.shape[0] > 1 else 0]), tau[b if tau.shape[0] > 1 else 0], ap,
+                _stages(mode, _constants(P[b if P.shape[0] > 1 else 0]), tau[b if tau.shape[0] > 1 else 0], ap,
                         elem, g, 0.0, r1, y1, A, cg, kin, K[b], L[b], zero, one, rs, ys, sig, rates, wt, wt0)
                 d2 = max(d2, _norm(atol, rtol, K[b, 0] - K0[b], L[b, 0] - L0[b], sc) / h0)
             nfev += 1
@@ -609,7 +705,7 @@ def adaptive_steps(shape: bool, cg: bool, P: Any, tau: Any, ap: Any, elem: Any, 
                 tb = tau[b if tau.shape[0] > 1 else 0]
                 K[b, 0] = K0[b]
                 L[b, 0] = L0[b]
-                _stages(shape, _constants(P[b if P.shape[0] > 1 else 0]), tb, ap, elem, g, h, rot[b], vec[b], A,
+                _stages(mode, _constants(P[b if P.shape[0] > 1 else 0]), tb, ap, elem, g, h, rot[b], vec[b], A,
                         cg, kin, K[b], L[b], one, s, rs, ys, sig, rates, wt, wt0)
                 last[b] = rates
                 _advance(h, rot[b], vec[b], Bw, cg, K[b], L[b], new_rot[b], new_vec[b], sig)
@@ -643,7 +739,7 @@ def adaptive_steps(shape: bool, cg: bool, P: Any, tau: Any, ap: Any, elem: Any, 
                 K0[b] = last[b]  # the last stage is evaluated at the new point
                 L0[b] = L[b, s - 1]
             else:
-                _stages(shape, _constants(P[b if P.shape[0] > 1 else 0]), tau[b if tau.shape[0] > 1 else 0], ap,
+                _stages(mode, _constants(P[b if P.shape[0] > 1 else 0]), tau[b if tau.shape[0] > 1 else 0], ap,
                         elem, g, 0.0, rot[b], vec[b], A, cg, kin, K[b], L[b], zero, one, rs, ys, sig, rates, wt, wt0)
                 K0[b] = K[b, 0]
                 L0[b] = L[b, 0]

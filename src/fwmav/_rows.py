@@ -14,9 +14,12 @@ contiguous component arrays cost ~30 ns per vehicle (``docs/performance.md``).
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
-from ._jit import kernel
+import numpy as np
+
+from ._jit import compiled_as, kernel
 
 Vec = tuple[Any, Any, Any]
 Mat = tuple[Any, Any, Any, Any, Any, Any, Any, Any, Any]
@@ -42,6 +45,26 @@ def cross(a: Vec, b: Vec) -> Vec:
     a0, a1, a2 = a
     b0, b1, b2 = b
     return (a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0)
+
+
+@kernel
+def dot(a: Vec, b: Vec) -> Any:
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+def sin_cos(x: Any) -> tuple[Any, Any]:
+    """``(sin x, cos x)`` of a float (``math``) or of a batch array (NumPy)."""
+    if isinstance(x, float):
+        return math.sin(x), math.cos(x)
+    return np.sin(x), np.cos(x)
+
+
+@kernel
+def _sin_cos_float(x: float) -> tuple[float, float]:
+    return math.sin(x), math.cos(x)
+
+
+compiled_as(sin_cos, _sin_cos_float)
 
 
 @kernel
@@ -165,3 +188,32 @@ def solve_block(A: Mat, B: Mat, C: Mat, r1: Vec, r2: Vec) -> tuple[Vec, Vec]:
     y1 = mv(Ai, r1)
     b = mv(sym_inv((s00, s01, s02, s01, s11, s12, s02, s12, s22)), sub(r2, mtv(B, y1)))
     return sub(y1, mv(X, b)), b
+
+
+@kernel
+def solve_spd(A: list, b: list) -> list:
+    """Solve the small symmetric positive definite system ``A x = b`` (``A`` a row-major list of ``n^2`` entries,
+    ``b`` of ``n``) by Cholesky factorization, ``A = L L^T``."""
+    n = len(b)
+    L = [A[0] * 0.0] * (n * n)
+    for i in range(n):
+        for j in range(i + 1):
+            s = A[i * n + j]
+            for k in range(j):
+                s = s - L[i * n + k] * L[j * n + k]
+            if i == j:
+                L[i * n + i] = s ** 0.5
+            else:
+                L[i * n + j] = s / L[j * n + j]
+    x = [b[0] * 0.0] * n
+    for i in range(n):  # L z = b
+        s = b[i]
+        for k in range(i):
+            s = s - L[i * n + k] * x[k]
+        x[i] = s / L[i * n + i]
+    for i in range(n - 1, -1, -1):  # L^T x = z
+        s = x[i]
+        for k in range(i + 1, n):
+            s = s - L[k * n + i] * x[k]
+        x[i] = s / L[i * n + i]
+    return x

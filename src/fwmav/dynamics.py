@@ -311,29 +311,82 @@ def torque_driven(c: Constants, QL: tuple, QR: tuple, v: tuple, omega: tuple, Om
 
 
 @kernel
-def shape_driven(c: Constants, QL: tuple, QR: tuple, v: tuple, omega: tuple, OmL: tuple, OmR: tuple,
-                 dOmL: tuple, dOmR: tuple, Gamma: tuple, g: float, f0: tuple, fw: tuple) -> tuple:
-    """Prescribed wing motion: body acceleration (6 components) then joint torques (2 x 3), 12 components.
+def shape_solve(c: Constants, QL: tuple, QR: tuple, b_lin: tuple, b_ang: tuple, rL: tuple, rR: tuple,
+                bL: tuple, bR: tuple, dOmL: tuple, dOmR: tuple) -> tuple:
+    """Solving, shape-driven: ``M00 a0 = b_0 - sum_i M_0wi Omega_dot_i``, ``tau_i = M_0wi^T a0 + I_i Omega_dot_i
+    - b_wi`` (theory, "Solving: shape-driven"); 12 components ``(v_dot, omega_dot, tau_L, tau_R)``.
 
-    ``M00 a0 = b_0 - sum_i M_0wi Omega_dot_i``, ``tau_i = M_0wi^T a0 + I_i Omega_dot_i - b_wi``
-    (theory, "Solving: shape-driven"); ``f0``, ``fw`` as in :func:`torque_driven`.
+    ``b_lin, b_ang``: the torso rows ``b_0`` (bias and applied force); ``rL, rR``: each wing's bracket
+    (:func:`wing_bias`, linear and angular) and ``bL, bR`` its wing rows ``b_wi`` (angular bracket plus
+    applied torque). The map ``Omega_dot -> (a0, tau)`` is affine; with every bias zero it is the linear
+    part the mixed mode needs (:func:`mixed_driven`).
     """
-    t_lin, t_ang = torso_bias(c, v, omega, Gamma, g)
-    rL_lin, rL_ang = wing_bias(c.left, QL, v, omega, OmL, Gamma, g)
-    rR_lin, rR_ang = wing_bias(c.right, QR, v, omega, OmR, Gamma, g)
     cL_lin, cL_ang = R_.mv(c.left.G12, dOmL), R_.mv(c.left.G22, dOmL)
     cR_lin, cR_ang = R_.mv(c.right.G12, dOmR), R_.mv(c.right.G22, dOmR)
-    a_lin, a_ang = solve_torso(c, QL, QR, R_.add(t_lin, (f0[0], f0[1], f0[2])),
-                               R_.add(t_ang, (f0[3], f0[4], f0[5])),
-                               (R_.sub(rL_lin, cL_lin), R_.sub(rL_ang, cL_ang)),
-                               (R_.sub(rR_lin, cR_lin), R_.sub(rR_ang, cR_ang)), False)
+    a_lin, a_ang = solve_torso(c, QL, QR, b_lin, b_ang, (R_.sub(rL[0], cL_lin), R_.sub(rL[1], cL_ang)),
+                               (R_.sub(rR[0], cR_lin), R_.sub(rR[1], cR_ang)), False)
     alL, aaL = wing_twist(c.left.hinge, QL, a_lin, a_ang)
     alR, aaR = wing_twist(c.right.hinge, QR, a_lin, a_ang)
     needL = R_.add(R_.mv(c.left.G21, alL), R_.mv(c.left.G22, R_.add(aaL, dOmL)))
     needR = R_.add(R_.mv(c.right.G21, alR), R_.mv(c.right.G22, R_.add(aaR, dOmR)))
-    tauL = R_.sub(needL, R_.add(rL_ang, (fw[0], fw[1], fw[2])))
-    tauR = R_.sub(needR, R_.add(rR_ang, (fw[3], fw[4], fw[5])))
-    return a_lin + a_ang + tauL + tauR
+    return a_lin + a_ang + R_.sub(needL, bL) + R_.sub(needR, bR)
+
+
+@kernel
+def shape_driven(c: Constants, QL: tuple, QR: tuple, v: tuple, omega: tuple, OmL: tuple, OmR: tuple,
+                 dOmL: tuple, dOmR: tuple, Gamma: tuple, g: float, f0: tuple, fw: tuple) -> tuple:
+    """Prescribed wing motion: body acceleration (6 components) then joint torques (2 x 3), 12 components
+    (:func:`shape_solve` with the brackets at this state); ``f0``, ``fw`` as in :func:`torque_driven`."""
+    t_lin, t_ang = torso_bias(c, v, omega, Gamma, g)
+    rL = wing_bias(c.left, QL, v, omega, OmL, Gamma, g)
+    rR = wing_bias(c.right, QR, v, omega, OmR, Gamma, g)
+    return shape_solve(c, QL, QR, R_.add(t_lin, (f0[0], f0[1], f0[2])), R_.add(t_ang, (f0[3], f0[4], f0[5])),
+                       rL, rR, R_.add(rL[1], (fw[0], fw[1], fw[2])), R_.add(rR[1], (fw[3], fw[4], fw[5])), dOmL,
+                       dOmR)
+
+
+@kernel
+def mixed_driven(c: Constants, QL: tuple, QR: tuple, v: tuple, omega: tuple, OmL: tuple, OmR: tuple,
+                 kL: tuple, kR: tuple, cols: tuple, wings: tuple, tau_h: tuple, Gamma: tuple, g: float, f0: tuple,
+                 fw: tuple) -> tuple[tuple, list]:
+    """Mixed mode: some wing angles prescribed, ``n`` passive (theory, "Prescribed and passive wing angles").
+
+    ``Omega_dot_i = k_i + sum_j J_j alpha_ddot_j`` over the passive angles ``j`` of wing ``i``, with ``k_i`` the
+    wing acceleration at zero passive accelerations (prescribed accelerations and rate products);
+    ``cols[j]`` is passive angle ``j``'s Jacobian column ``J_j`` (wing frame), ``wings[j]`` its wing (0 left,
+    1 right), ``tau_h[j]`` the joint law's torque on it. The shape-driven map (:func:`shape_solve`) is affine
+    in ``Omega_dot``: ``(a0, tau) = base + sum_j y_j resp_j``. A passive angle's actuator does no work,
+    ``J_j . tau_i = tau_h,j``: the ``n x n`` system ``A y = tau_h - (J_j . tau_i)_base`` with
+    ``A_jk = J_j . tau_i(resp_k)`` (symmetric positive definite: the constrained mass matrix ``N^T M N``
+    with the torso eliminated).
+
+    Returns the 12 components ``(v_dot, omega_dot, tau_L, tau_R)`` (``tau``: the wing-frame joint torques of
+    the solution) and the passive accelerations ``y`` (a list, in the order of ``cols``).
+    """
+    base = shape_driven(c, QL, QR, v, omega, OmL, OmR, kL, kR, Gamma, g, f0, fw)
+    zero = (0.0, 0.0, 0.0)
+    n = len(cols)
+    resp = []
+    for j in range(n):
+        left = wings[j] == 0
+        resp.append(shape_solve(c, QL, QR, zero, zero, (zero, zero), (zero, zero), zero, zero,
+                                cols[j] if left else zero, zero if left else cols[j]))
+    A = []
+    rhs = []
+    for i in range(n):
+        o = 6 + 3 * wings[i]
+        rhs.append(tau_h[i] - R_.dot(cols[i], (base[o], base[o + 1], base[o + 2])))
+        for k in range(n):
+            r = resp[k]
+            A.append(R_.dot(cols[i], (r[o], r[o + 1], r[o + 2])))
+    y = R_.solve_spd(A, rhs)
+    out = list(base)
+    for k in range(n):
+        r = resp[k]
+        for e in range(12):
+            out[e] = out[e] + y[k] * r[e]
+    return (out[0], out[1], out[2], out[3], out[4], out[5], out[6], out[7], out[8], out[9], out[10],
+            out[11]), y
 
 
 ZERO6 = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)

@@ -29,7 +29,10 @@ small symmetric system
 .. math:: N^T M N\, y = N^T (r - M k) + (0_6, \tau_{h,fL}, \tau_{h,fR}),
 
 the exact constrained dynamics (not a penalty). The actuator torques on the prescribed coordinates follow
-as ``tau_p = (J_i^T (M xi_dot - r)_i)_p - tau_h,p``.
+as ``tau_p = (J_i^T (M xi_dot - r)_i)_p - tau_h,p``. The kernel solves it without assembling ``M``: the
+shape-driven solution is affine in the wing accelerations, so one solve at the known part and one per passive
+angle give the small system in the passive accelerations (:func:`fwmav.dynamics.mixed_driven`,
+:func:`mixed_rows`; the same source on floats, batch arrays and compiled).
 """
 
 from __future__ import annotations
@@ -40,7 +43,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from . import _rows as R_
 from . import _validation as val
+from ._jit import compiled_as, kernel
+from .dynamics import mixed_driven
 from .kinematics import _rot, angle_motion
 from .vehicle import MIRROR
 
@@ -49,6 +55,7 @@ __all__ = ["JointLaw", "Hinge", "ANGLES", "wing_motion", "angle_jacobian", "join
 
 #: The wing angles, in the order of the last axis of ``alpha (..., 2, 3)``.
 ANGLES = ("stroke", "deviation", "pitch")
+_IDENTITY = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)
 
 
 def wing_motion(alpha: ArrayLike, alpha_dot: ArrayLike, alpha_ddot: ArrayLike,
@@ -73,17 +80,18 @@ def angle_jacobian(alpha: ArrayLike) -> NDArray:
     """``J (..., 2, 3, 3)`` with ``Omega_i = J_i alpha_dot_i`` (columns: stroke, deviation, pitch rates).
 
     For the left wing ``J = [-R_y(psi) R_x(-theta) e_z, R_y(psi) e_x, -e_y]`` (the axes of
-    :func:`fwmav.kinematics.angle_motion`), for the right wing ``J_R = -S J(alpha_R)``.
+    :func:`fwmav.kinematics.angle_frame`), for the right wing ``J_R = -S J(alpha_R)``.
     """
+    from .kinematics import _components, wing_frames
+
     alpha = np.asarray(alpha, dtype=float)
-    RyT = _rot(1, alpha[..., 2])  # R_y(-psi)^T
-    RxT = _rot(0, -alpha[..., 1])  # R_x(theta)^T
-    e1 = (RyT @ RxT)[..., :, 2]
-    e2 = RyT[..., :, 0]
-    e3 = np.broadcast_to(np.array([0.0, 1.0, 0.0]), e1.shape)
-    J = np.stack([-e1, e2, -e3], axis=-1)
-    J[..., 1, :, :] = -(MIRROR @ J[..., 1, :, :])
-    return J
+    a = tuple(alpha[..., w, k] for w in range(2) for k in range(3))
+    zero = (0.0, 0.0, 0.0)
+    JL, JR = wing_frames(a[:3], zero, a[3:], zero, _IDENTITY)[4:6]
+    out = []
+    for J in (JL, JR):  # columns -> rows of J^T, then transposed
+        out.append(np.swapaxes(_components(J[0] + J[1] + J[2], alpha.shape[:-2] + (3, 3)), -1, -2))
+    return np.stack(out, axis=-3)
 
 
 def wing_angles_near(Q: ArrayLike, stroke_plane_angle: float = 0.0, near: ArrayLike | None = None) -> NDArray:
@@ -171,11 +179,9 @@ class JointLaw:
         return np.broadcast_shapes(*(np.shape(getattr(self, k)) for k in _LAW_FIELDS))
 
     def torque(self, angle: NDArray, rate: NDArray) -> NDArray:
-        """Generalized torque on the angle (N m)."""
-        angle, rate = np.asarray(angle), np.asarray(rate)
-        out = -self.stiffness * (angle - self.rest) - self.damping * rate
-        g_over, g_under = (_ramp(p, self.stop_width) for p in self._penetrations(angle))
-        return out - self.stop_stiffness * (g_over - g_under) - self.stop_damping * (g_over + g_under) * rate
+        """Generalized torque on the angle (N m): :func:`joint_torque` with this law's parameters."""
+        return np.asarray(joint_torque(*(getattr(self, k) for k in _LAW_FIELDS), np.asarray(angle, dtype=float),
+                                       np.asarray(rate, dtype=float)))
 
     def _penetrations(self, angle: NDArray) -> tuple[NDArray, NDArray]:
         """How far beyond the upper and below the lower stop the angle is (both >= 0)."""
@@ -198,10 +204,33 @@ _DEFAULTS = {"stiffness": 0.0, "damping": 0.0, "rest": 0.0, "lower": -np.inf, "u
              "stop_stiffness": 0.0, "stop_damping": 0.0, "stop_width": 0.0}
 
 
-def _ramp(p: NDArray, w: ArrayLike) -> NDArray:
-    """A stop's effective penetration ``g(p)``: ``p^2 / (2 w)`` below ``w``, ``p - w/2`` beyond (``p`` if w = 0)."""
-    w = np.asarray(w)
+def stop_depth(d: Any, w: Any) -> Any:
+    """A stop's effective penetration ``g(p)`` at the signed depth ``d`` (``p = max(d, 0)``): ``p^2 / (2 w)``
+    below ``w``, ``p - w/2`` beyond (``p`` if w = 0)."""
+    p, w = np.maximum(d, 0.0), np.asarray(w)
     return np.where(p < w, p * p / (2.0 * np.where(w > 0, w, 1.0)), p - 0.5 * w)
+
+
+@kernel
+def _stop_depth_float(d: float, w: float) -> float:
+    if d <= 0.0:
+        return 0.0
+    if d < w:
+        return d * d / (2.0 * w)
+    return d - 0.5 * w
+
+
+compiled_as(stop_depth, _stop_depth_float)
+
+
+@kernel
+def joint_torque(k: Any, c: Any, rest: Any, lower: Any, upper: Any, k_s: Any, c_s: Any, w: Any, angle: Any,
+                 rate: Any) -> Any:
+    """The torque of one joint law (:class:`JointLaw`'s parameters, in its field order) on its angle:
+    ``-k (angle - rest) - c rate - k_s (g_up - g_low) - c_s (g_up + g_low) rate``, ``g`` the stops'
+    effective penetrations (:func:`stop_depth`)."""
+    g_up, g_low = stop_depth(angle - upper, w), stop_depth(lower - angle, w)
+    return -k * (angle - rest) - c * rate - k_s * (g_up - g_low) - c_s * (g_up + g_low) * rate
 
 
 def _ramp_energy(p: NDArray, w: ArrayLike) -> NDArray:
@@ -301,10 +330,83 @@ def passive_mask(passive: Any) -> NDArray:
     return mask
 
 
+@kernel
+def mixed_rows(c: Any, QL: tuple, QR: tuple, OmL: tuple, OmR: tuple, JL: tuple, JR: tuple, kapL: tuple,
+               kapR: tuple, v: tuple, omega: tuple, Gamma: tuple, g: float, f0: tuple, fw: tuple, a: Any, d: Any,
+               dd: Any, free: Any, hp: Any) -> tuple:
+    """The mixed-mode accelerations of one state (components; the wing frames from
+    :func:`fwmav.kinematics.wing_frames`).
+
+    ``a, d, dd``: the six wing angles, rates and (prescribed) accelerations, left wing first; ``free[k] != 0``
+    marks angle ``k`` of both wings passive; ``hp``: the joint laws' parameters, ``8`` per angle in the order
+    of :class:`JointLaw`'s fields (:func:`hinge_rows`). The prescribed accelerations enter the wing
+    accelerations at zero passive acceleration, ``k_i = kappa_i + sum_p J_p alpha_ddot_p``; the passive
+    angles follow from :func:`fwmav.dynamics.mixed_driven`.
+
+    Returns ``(a0, alpha_ddot, actuator, tau)``: the torso accelerations (6), all six angle accelerations,
+    the actuator torques on the prescribed angles (``J_p . tau_i - tau_h,p``; 0 on the passive ones) and the
+    wing-frame joint torques ``tau`` (6).
+    """
+    kL, kR = kapL, kapR
+    cols = []
+    wings = []
+    tau_h = []
+    th = []
+    for w in range(2):
+        J = JL if w == 0 else JR
+        for k in range(3):
+            i = 3 * w + k
+            o = 8 * i
+            tq = joint_torque(hp[o], hp[o + 1], hp[o + 2], hp[o + 3], hp[o + 4], hp[o + 5], hp[o + 6], hp[o + 7],
+                              a[i], d[i])
+            th.append(tq)
+            if free[k] != 0.0:
+                cols.append(J[k])
+                wings.append(w)
+                tau_h.append(tq)
+            elif w == 0:
+                kL = R_.add(kL, R_.scale(dd[i], J[k]))
+            else:
+                kR = R_.add(kR, R_.scale(dd[i], J[k]))
+    out, y = mixed_driven(c, QL, QR, v, omega, OmL, OmR, kL, kR, cols, wings, tau_h, Gamma, g, f0, fw)
+    acc = []
+    act = []
+    j = 0
+    for w in range(2):
+        J = JL if w == 0 else JR
+        o = 6 + 3 * w
+        tau = (out[o], out[o + 1], out[o + 2])
+        for k in range(3):
+            i = 3 * w + k
+            if free[k] != 0.0:
+                acc.append(y[j])
+                act.append(0.0 * y[j])
+                j += 1
+            else:
+                acc.append(dd[i] + 0.0 * out[0])
+                act.append(R_.dot(J[k], tau) - th[i])
+    return (out[0], out[1], out[2], out[3], out[4], out[5]), acc, act, out[6:]
+
+
+def hinge_rows(hinge: Hinge | None) -> list:
+    """The joint laws' parameters as :func:`mixed_rows` reads them: 48 entries (floats or arrays of the
+    hinge's batch shape), 8 per angle, left wing first; free joints without a hinge."""
+    if hinge is None:
+        one = [0.0, 0.0, 0.0, -np.inf, np.inf, 0.0, 0.0, 0.0]
+        return one * 6
+    out: list = []
+    for side in hinge.laws():
+        for law in side:
+            for k in _LAW_FIELDS:
+                x = np.asarray(getattr(law, k), dtype=float)
+                out.append(float(x) if x.ndim == 0 else x)
+    return out
+
+
 def mixed_accelerations(vehicle: Any, state: Any, alpha: ArrayLike, alpha_dot: ArrayLike, alpha_ddot: ArrayLike,
                         passive: ArrayLike, hinge: Hinge | None = None, gravity: float = 9.81, *,
-                        aero: Any = None, t: float = 0.0, generalized_force: ArrayLike | None = None,
-                        kappa: ArrayLike | None = None) -> tuple[NDArray, NDArray, NDArray]:
+                        aero: Any = None, t: float = 0.0,
+                        generalized_force: ArrayLike | None = None) -> tuple[NDArray, NDArray, NDArray]:
     """Mixed mode: torso accelerations, passive angle accelerations and the actuator torques needed.
 
     Parameters
@@ -317,18 +419,12 @@ def mixed_accelerations(vehicle: Any, state: Any, alpha: ArrayLike, alpha_dot: A
         Wing angles and rates (stroke, deviation, pitch; the right wing mirrored).
     alpha_ddot : array_like (..., 2, 3)
         The prescribed angles' accelerations (entries of passive angles are ignored).
-    passive : array_like of bool (3,) or (..., 2, 3)
-        True for the passive angles.
+    passive : array_like of bool (3,)
+        True for the passive angles (the same for both wings).
     hinge : Hinge, optional
         Joint laws (default: free joints).
-    gravity, aero, t
+    gravity, aero, t, generalized_force
         As in :func:`fwmav.accelerations`.
-    generalized_force : array_like (..., 12), optional
-        An extra generalized force (e.g. the aerodynamic one, evaluated already: then pass the model as
-        ``aero`` only for its added inertia, see :class:`AddedInertiaOnly`).
-    kappa : array_like (..., 2, 3), optional
-        The rate products ``kappa`` of the wing accelerations at ``alpha, alpha_dot`` (what
-        ``wing_motion(alpha, alpha_dot, 0)[2]`` returns), if the caller has them already.
 
     Returns
     -------
@@ -339,61 +435,37 @@ def mixed_accelerations(vehicle: Any, state: Any, alpha: ArrayLike, alpha_dot: A
     actuator : ndarray (..., 2, 3)
         Torques the actuators must apply on the prescribed angles (N m; 0 on the passive ones).
     """
-    from .dynamics import accelerations, mass_matrix
+    from .dynamics import (
+        _check_state,
+        _check_vehicle,
+        _force_rows,
+        _gravity,
+        _rows,
+        _stack,
+        _state_rows,
+        constants,
+        external_forces,
+        wing_inertia,
+    )
+    from .kinematics import wing_frames
 
-    a, d, dd = (np.asarray(x, dtype=float) for x in (alpha, alpha_dot, alpha_ddot))
-    free = np.broadcast_to(np.asarray(passive, dtype=bool), a.shape)
-    M = mass_matrix(vehicle, state.Q, aero=aero)
-    r = np.einsum("...ij,...j->...i", M, accelerations(vehicle, state, None, generalized_force, gravity, aero=aero,
-                                                       t=t))
-    J = angle_jacobian(a)
-    kappa = wing_motion(a, d, np.zeros_like(a))[2] if kappa is None else np.asarray(kappa, dtype=float)
-    batch = np.broadcast_shapes(M.shape[:-2], a.shape[:-2])
-    M = np.broadcast_to(M, batch + (12, 12))
-    r = np.broadcast_to(r, batch + (12,))
-    J = np.broadcast_to(J, batch + (2, 3, 3))
-    free = np.broadcast_to(free, batch + (2, 3))
-    dd_p = np.where(free, 0.0, np.broadcast_to(dd, batch + (2, 3)))
-    k = np.zeros(batch + (12,))
-    k[..., 6:] = (np.einsum("...ij,...j->...i", J, dd_p) + np.broadcast_to(kappa, batch + (2, 3))).reshape(
-        batch + (6,))
-    mask = free.reshape(batch + (6,))  # per wing-row coordinate (may differ across a batch in principle)
-    if not np.all(mask == mask.reshape(-1, 6)[:1]):
-        raise ValueError("passive must name the same angles for every vehicle of a batch")
-    fidx = np.flatnonzero(mask.reshape(-1, 6)[0])
-    nf = len(fidx)
-    N = np.zeros(batch + (12, 6 + nf))
-    N[..., :6, :6] = np.eye(6)
-    Jfull = np.zeros(batch + (6, 6))
-    Jfull[..., 0:3, 0:3] = J[..., 0, :, :]
-    Jfull[..., 3:6, 3:6] = J[..., 1, :, :]
-    N[..., 6:, 6:] = Jfull[..., :, fidx]
-    th = np.zeros(batch + (2, 3)) if hinge is None else np.broadcast_to(hinge.torques(a, d), batch + (2, 3))
-    th6 = th.reshape(batch + (6,))
-    Nt = np.swapaxes(N, -1, -2)
-    A = Nt @ M @ N
-    rhs = np.einsum("...ij,...j->...i", Nt, r - np.einsum("...ij,...j->...i", M, k))
-    rhs[..., 6:] += th6[..., fidx]
-    y = np.linalg.solve(A, rhs[..., None])[..., 0]
-    xi_dot = np.einsum("...ij,...j->...i", N, y) + k
-    res = np.einsum("...ij,...j->...i", M, xi_dot) - r  # the joint torques in the wing frames
-    tau_alpha = np.einsum("...ji,...j->...i", Jfull, res[..., 6:])  # on the coordinates
-    actuator = np.where(mask, 0.0, tau_alpha - th6).reshape(batch + (2, 3))
-    dd_all = dd_p.reshape(batch + (6,)).copy()
-    dd_all[..., fidx] = y[..., 6:]
-    return y[..., :6], dd_all.reshape(batch + (2, 3)), actuator
-
-
-class AddedInertiaOnly:
-    """An aerodynamic model seen only through its added inertia (its forces given separately)."""
-
-    def __init__(self, aero: Any) -> None:
-        self.aero = aero
-        if callable(getattr(aero, "added_inertia", None)):
-            self.added_inertia = aero.added_inertia
-
-    def generalized_force(self, vehicle: Any, state: Any, t: float) -> NDArray:
-        return np.zeros(np.broadcast_shapes(state.batch_shape, vehicle.batch_shape) + (12,))
+    vehicle, state = _check_vehicle(vehicle), _check_state(state)
+    g = _gravity(gravity)
+    free = np.asarray(passive, dtype=bool)
+    if free.shape != (3,):
+        raise ValueError(f"passive must be 3 booleans (stroke, deviation, pitch), got shape {free.shape}")
+    if not free.any() or free.all():
+        raise ValueError("passive must mark one or two of the three angles")
+    a6, d6, dd6 = (_rows(np.asarray(x, dtype=float).reshape(np.shape(x)[:-2] + (6,)), 1)
+                   for x in (alpha, alpha_dot, alpha_ddot))
+    f0, fw = external_forces(vehicle, state, generalized_force, aero, t)
+    c = constants(vehicle, wing_inertia(vehicle, aero))
+    JL, JR, kL, kR = wing_frames(a6[:3], d6[:3], a6[3:], d6[3:], _IDENTITY)[4:]  # (J, kappa: no tilt in them)
+    (QL, QR), v, om, (OmL, OmR), Gamma = _state_rows(state)
+    f0r, fwr = _force_rows(f0, fw)
+    a0, acc, act, _ = mixed_rows(c, QL, QR, OmL, OmR, JL, JR, kL, kR, v, om, Gamma, g, f0r, fwr, a6, d6, dd6,
+                                 tuple(float(x) for x in free), hinge_rows(hinge))
+    return _stack(a0, (6,)), _stack(acc, (2, 3)), _stack(act, (2, 3))
 
 
 def joint_state(Q: ArrayLike, Omega: ArrayLike, stroke_plane_angle: float = 0.0,

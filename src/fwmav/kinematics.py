@@ -37,7 +37,9 @@ from typing import Any, Protocol, runtime_checkable
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from . import _rows as R_
 from . import _validation as val
+from ._jit import kernel
 from .lie import cross
 from .vehicle import MIRROR
 
@@ -408,31 +410,78 @@ class WingAngles:
         return angle_motion(phi, theta, psi)
 
 
+@kernel
+def angle_frame(phi: Any, theta: Any, psi: Any, dphi: Any, dtheta: Any, dpsi: Any) -> tuple:
+    """One wing's rotation and axes from its angles and rates (components; no stroke-plane tilt, left-wing
+    convention): ``Q = R_z(-phi) R_x(theta) R_y(-psi)`` (9, row-major), the angle Jacobian's columns
+    ``J_phi, J_theta, J_psi`` (``Omega = J alpha_dot``), ``Omega`` and the rate products ``kappa`` of
+    ``Omega_dot = J alpha_ddot + kappa``.
+
+    With ``a = -phi``, ``b = theta``, ``c = -psi``: the axes in the wing frame are
+    ``e_a = R_y(c)^T R_x(b)^T e_z``, ``e_b = R_y(c)^T e_x``, ``e_c = e_y``; ``J = (-e_a, e_b, -e_c)`` and
+    ``kappa = -(a' c' e_c x e_a + a' b' e_b x e_a + b' c' e_c x e_b)``
+    (differentiate ``Omega = a' e_a + b' e_b + c' e_c``: ``d/dt e_a = e_a x (b' e_b + c' e_c)``,
+    ``d/dt e_b = e_b x c' e_c``).
+    """
+    sa, ca = R_.sin_cos(-phi)
+    sb, cb = R_.sin_cos(theta)
+    sc, cc = R_.sin_cos(-psi)
+    Rz = (ca, -sa, 0.0, sa, ca, 0.0, 0.0, 0.0, 1.0)
+    Rx = (1.0, 0.0, 0.0, 0.0, cb, -sb, 0.0, sb, cb)
+    Ry = (cc, 0.0, sc, 0.0, 1.0, 0.0, -sc, 0.0, cc)
+    Q = R_.mm(R_.mm(Rz, Rx), Ry)
+    e_a = (-sc * cb, sb, cc * cb)
+    e_b = (cc, 0.0, sc)
+    e_c = (0.0, 1.0, 0.0)
+    da, db, dc = -dphi, dtheta, -dpsi
+    Omega = R_.add(R_.add(R_.scale(da, e_a), R_.scale(db, e_b)), R_.scale(dc, e_c))
+    kappa = R_.scale(-1.0, R_.add(R_.add(R_.scale(da * dc, R_.cross(e_c, e_a)), R_.scale(da * db, R_.cross(e_b, e_a))),
+                                  R_.scale(db * dc, R_.cross(e_c, e_b))))
+    return Q, R_.scale(-1.0, e_a), e_b, R_.scale(-1.0, e_c), Omega, kappa
+
+
+@kernel
+def mirror3(a: tuple) -> tuple:
+    """``-S a``: a left-wing axis or rate as the right wing's (``S = diag(1, -1, 1)``)."""
+    return (-a[0], a[1], -a[2])
+
+
+@kernel
+def wing_frames(aL: tuple, dL: tuple, aR: tuple, dR: tuple, P: tuple) -> tuple:
+    """Both wings' ``Q``, ``Omega``, angle-Jacobian columns and rate products from their angles and rates
+    (right wing in the mirrored convention) and the stroke-plane tilt ``P = R_y(beta)`` (9 components):
+    ``Q_L = P Q(alpha_L)``, ``Q_R = S P Q(alpha_R) S``, ``Omega_R = -S Omega(alpha_R)``, ``J_R = -S J``.
+
+    Returns ``QL, QR, OmL, OmR, JL, JR, kappaL, kappaR`` (``J``: the three columns, stroke, deviation,
+    pitch).
+    """
+    QL0, L1, L2, L3, OmL, kL = angle_frame(aL[0], aL[1], aL[2], dL[0], dL[1], dL[2])
+    QR0, R1, R2, R3, OmR, kR = angle_frame(aR[0], aR[1], aR[2], dR[0], dR[1], dR[2])
+    Q = R_.mm(P, QR0)
+    QR = (Q[0], -Q[1], Q[2], -Q[3], Q[4], -Q[5], Q[6], -Q[7], Q[8])  # S Q S
+    return (R_.mm(P, QL0), QR, OmL, mirror3(OmR), (L1, L2, L3), (mirror3(R1), mirror3(R2), mirror3(R3)), kL,
+            mirror3(kR))
+
+
 def angle_motion(phi: NDArray, theta: NDArray, psi: NDArray) -> tuple[NDArray, NDArray, NDArray]:
     """``Q``, ``Omega``, ``Omega_dot`` of a left wing (no stroke-plane tilt) from its angles, each given as
-    ``(value, rate, acceleration)`` stacked on the first axis: ``Q = R_z(-phi) R_x(theta) R_y(-psi)``.
-
-    ``Omega = J(theta, psi) (phi', theta', psi')`` with the columns of :func:`angle_jacobian`, and
-    ``Omega_dot = J (phi'', theta'', psi'') + kappa``, ``kappa`` the products of rates below.
+    ``(value, rate, acceleration)`` stacked on the first axis: ``Q = R_z(-phi) R_x(theta) R_y(-psi)``
+    (the arrays of :func:`angle_frame`).
     """
-    # Q = R_z(a) R_x(b) R_y(c) with a = -phi, b = theta, c = -psi.
-    a, da, dda = -np.asarray(phi)
-    b, db, ddb = np.asarray(theta)
-    c, dc, ddc = -np.asarray(psi)
-    Ry = _rot(1, c)
-    Rx = _rot(0, b)
-    Q = _rot(2, a) @ Rx @ Ry
-    RyT = np.swapaxes(Ry, -1, -2)
-    e1 = (RyT @ np.swapaxes(Rx, -1, -2))[..., :, 2]
-    e2 = RyT[..., :, 0]
-    e3 = np.broadcast_to(np.array([0.0, 1.0, 0.0]), e1.shape)
-    da_, db_, dc_ = (x[..., None] for x in (da, db, dc))
-    Omega = da_ * e1 + db_ * e2 + dc_ * e3
-    Omega_dot = (
-        dda[..., None] * e1 + ddb[..., None] * e2 + ddc[..., None] * e3
-        - da_ * dc_ * _cross(e3, e1) - da_ * db_ * _cross(e2, e1) - db_ * dc_ * _cross(e3, e2)
-    )
-    return Q, Omega, Omega_dot
+    (p, dp, ddp), (t, dt, ddt), (s, ds, dds) = (np.asarray(x, dtype=float) for x in (phi, theta, psi))
+    Q, J1, J2, J3, Omega, kappa = angle_frame(p, t, s, dp, dt, ds)
+    Omega_dot = R_.add(R_.add(R_.add(R_.scale(ddp, J1), R_.scale(ddt, J2)), R_.scale(dds, J3)), kappa)
+    shape = np.broadcast_shapes(p.shape, t.shape, s.shape, dp.shape, dt.shape, ds.shape)
+    return _components(Q, shape + (3, 3)), _components(Omega, shape + (3,)), _components(Omega_dot, shape + (3,))
+
+
+def _components(comps: tuple, shape: tuple[int, ...]) -> NDArray:
+    """Stack components (floats or arrays) into an array ``shape`` (the last axes: the components)."""
+    out = np.empty(shape)
+    flat = out.reshape(shape[: len(shape) - (2 if len(comps) == 9 else 1)] + (len(comps),))
+    for j, x in enumerate(comps):
+        flat[..., j] = x
+    return out
 
 
 @dataclass(frozen=True)

@@ -21,13 +21,13 @@ Morphological parameters. *Phil. Trans. R. Soc. Lond. B* 305, 17-40.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import cached_property
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy import integrate, special
 
 from . import _validation as val
 
@@ -79,6 +79,21 @@ class _BetaChord:
         with np.errstate(divide="ignore", invalid="ignore"):
             out = self.norm * e ** (self.p - 1.0) * (1.0 - e) ** (self.q - 1.0)
         return np.where(np.isfinite(out), out, 0.0)
+
+    def moment(self, m: int, k: int, r0: float, span: float) -> float | None:
+        r"""Exact :math:`\int_0^1 c(\eta)^m (r_0 + \eta s)^k\,d\eta` by the binomial theorem and Euler's Beta
+        integral, :math:`\sum_i \binom{k}{i} r_0^{k-i} s^i\, c_0^m B(m(p-1)+1+i,\ m(q-1)+1)`; ``None`` where it
+        diverges."""
+        a, b = m * (self.p - 1.0) + 1.0, m * (self.q - 1.0) + 1.0
+        if a <= 0.0 or b <= 0.0:
+            return None
+        total = sum(math.comb(k, i) * r0 ** (k - i) * span**i * _beta_function(a + i, b) for i in range(k + 1))
+        return self.norm**m * total
+
+
+def _beta_function(a: float, b: float) -> float:
+    """Euler's Beta function ``B(a, b) = Gamma(a) Gamma(b) / Gamma(a + b)`` (``a, b > 0``)."""
+    return math.exp(math.lgamma(a) + math.lgamma(b) - math.lgamma(a + b))
 
 
 @dataclass(frozen=True, eq=False)
@@ -178,7 +193,7 @@ class Planform:
                              f"r2_hat={r2}")
         nu = r1 * (1.0 - r1) / (r2 * r2 - r1 * r1) - 1.0
         p, q = r1 * nu, (1.0 - r1) * nu
-        norm = cbar / special.beta(p, q)
+        norm = cbar / _beta_function(p, q)
         return cls(span, _BetaChord(float(norm), float(p), float(q)), root_offset, pitch_axis, "beta",
                    {"mean_chord": cbar, "r1_hat": r1, "r2_hat": r2, "p": p, "q": q})
 
@@ -202,9 +217,17 @@ class Planform:
         return np.where(inside, np.asarray(self.chord_fn(np.clip(eta, 0, 1)), dtype=float), 0.0)
 
     def moment(self, k: int, chord_power: int = 1) -> float:
-        r"""Exact integral :math:`\int c(r)^{m}\, r^k\, dr` over the wing (``m = chord_power``)."""
+        r"""Exact integral :math:`\int c(r)^{m}\, r^k\, dr` over the wing (``m = chord_power``): in closed form for a
+        beta-distributed chord, else by adaptive quadrature (``scipy.integrate.quad``, relative 1e-12)."""
+        exact = getattr(self.chord_fn, "moment", None)
+        if exact is not None:
+            value = exact(chord_power, k, self.root_offset, self.span)
+            if value is not None:
+                return value * self.span
         f = lambda eta: float(self.chord_fn(np.array([eta]))[0]) ** chord_power * (  # noqa: E731
             self.root_offset + eta * self.span) ** k
+        from scipy import integrate  # (lazily: ``import fwmav`` does not import scipy)
+
         value, _ = integrate.quad(f, 0.0, 1.0, limit=200, epsabs=0.0, epsrel=1e-12)
         return value * self.span
 

@@ -548,9 +548,12 @@ class _MixedProblem(_Problem):
         self.free = np.asarray(mask, dtype=bool)
         self.nf = int(self.free.sum())
         self.beta = float(kinematics.stroke_plane_angle)
-        from .joints import AddedInertiaOnly
+        from .joints import hinge_rows
+        from .kinematics import _rot
 
-        self._inertia_only = None if aero is None else AddedInertiaOnly(aero)
+        self.P = dyn._rows(_rot(1, np.asarray(self.beta)), 2)  # the stroke-plane tilt
+        self.free_flags = tuple(1.0 if f else 0.0 for f in self.free)
+        self.hinge_params = hinge_rows(hinge)
         self._last: tuple[Any, Any] = (None, None)  # the last evaluation, by its (t, state) key
 
     @property
@@ -569,22 +572,29 @@ class _MixedProblem(_Problem):
         arr = self.flapping.wing_angles(float(t))  # (..., 2, 3, 3): wing, angle, derivative
         return arr[..., 0], arr[..., 1], arr[..., 2]
 
-    def angles(self, t: float, y: NDArray) -> tuple[NDArray, NDArray, NDArray]:
-        """Full angles, rates ``(*batch, 2, 3)`` and prescribed accelerations at ``t`` from the vectors ``y``."""
-        a_p, d_p, dd_p = self.prescribed(t)
-        b, nf = self.batch, self.nf
-        a = np.array(np.broadcast_to(a_p, b + (2, 3)))
-        d = np.array(np.broadcast_to(d_p, b + (2, 3)))
-        free = np.flatnonzero(self.free)
+    def angle_rows(self, t: float, y: NDArray) -> tuple[list, list, list]:
+        """The six wing angles, rates and prescribed accelerations at ``t`` as components (left wing first): the
+        prescribed ones from the laws, the passive ones from the vectors ``y``."""
+        arr = self.flapping.wing_angles(float(t))  # (..., 2, 3, 3): wing, angle, derivative
+        nf = self.nf
+        rows: list[list] = [[], [], []]
         for w in range(2):
-            for j, k in enumerate(free):
-                a[..., w, k] = y[9 + w * nf + j]
-                d[..., w, k] = y[9 + 2 * nf + w * nf + j]
-        return a, d, np.broadcast_to(dd_p, b + (2, 3))
+            j = 0
+            for k in range(3):
+                law = [arr[..., w, k, n] for n in range(3)]
+                law = [float(x) if np.ndim(x) == 0 else x for x in law]
+                if self.free[k]:
+                    law[0], law[1] = y[9 + w * nf + j], y[9 + 2 * nf + w * nf + j]
+                    law = [float(x) if np.ndim(x) == 0 else x for x in law]
+                    j += 1
+                for n in range(3):
+                    rows[n].append(law[n])
+        return rows[0], rows[1], rows[2]
 
-    def evaluate(self, t: float, rots: NDArray, y: NDArray) -> tuple[State, NDArray, NDArray, NDArray, NDArray]:
-        """State, angles, rates, accelerations and ``(a0, actuator)`` at ``t``; the last result is kept, so the
-        record of a saved step and the next step's first stage (the same point) cost one evaluation."""
+    def evaluate(self, t: float, rots: NDArray, y: NDArray) -> tuple:
+        """Components at ``t``: angles, rates, wing frames and the kernel's ``(a0, alpha_ddot, actuator, tau)``;
+        the last result is kept, so the record of a saved step and the next step's first stage (the same point)
+        cost one evaluation."""
         key = (float(t), rots.tobytes(), y.tobytes())
         if self._last[0] == key:
             return self._last[1]
@@ -592,36 +602,33 @@ class _MixedProblem(_Problem):
         self._last = (key, out)
         return out
 
-    def _evaluate(self, t: float, rots: NDArray, y: NDArray) -> tuple[State, NDArray, NDArray, NDArray, NDArray]:
-        from .joints import mixed_accelerations, wing_motion
+    def _evaluate(self, t: float, rots: NDArray, y: NDArray) -> tuple:
+        from .joints import mixed_rows
+        from .kinematics import wing_frames
 
-        a, d, dd = self.angles(t, y)
-        Q, Om, kappa = wing_motion(a, d, np.zeros_like(a), self.beta)  # (zero accelerations: the rate products)
-        b = self.batch
-        if b:
-            R = np.moveaxis(rots[0], 0, -1).reshape(b + (3, 3))
-            x, v, om = (np.moveaxis(y[i:i + 3], 0, -1) for i in (0, 3, 6))
-        else:
-            R, x, v, om = rots[0].reshape(3, 3), y[0:3], y[3:6], y[6:9]
-        st = State._unchecked(R, x, Q, v, om, Om)
-        gf = None
+        a, d, dd = self.angle_rows(t, y)
+        yl, R = _split(y), _split(rots[0])
+        QL, QR, OmL, OmR, JL, JR, kL, kR = wing_frames(a[:3], d[:3], a[3:], d[3:], self.P)
+        f0, fw = dyn.ZERO6, dyn.ZERO6
         if self.aero is not None:  # (evaluated once, and checked as in the other modes)
-            value = _user("aero.generalized_force", self.aero.generalized_force, self.vehicle, st, t)
-            gf = _checked_array("aero.generalized_force", value, (b + (12,),), "a generalized force")
-        a0, dd_all, act = mixed_accelerations(self.vehicle, st, a, d, dd, self.free, self.hinge, self.g,
-                                              aero=self._inertia_only, t=t, generalized_force=gf, kappa=kappa)
-        return st, a, d, dd_all, np.concatenate([a0, act.reshape(act.shape[:-2] + (6,))], axis=-1)
+            st = self.state(rots[0], y[0:3], _join(list(QL) + list(QR)).reshape((2, 9) + y.shape[1:]), y[3:6],
+                            y[6:9], _join(list(OmL) + list(OmR)).reshape((2, 3) + y.shape[1:]))
+            gf = _checked_array("aero.generalized_force", _user("aero.generalized_force", self.aero.generalized_force,
+                                                                self.vehicle, st, t), (self.batch + (12,),),
+                                "a generalized force")
+            rows = dyn._rows(gf, 1)
+            f0, fw = rows[:6], rows[6:]
+        v, om = tuple(yl[3:6]), tuple(yl[6:9])
+        res = mixed_rows(self.consts, QL, QR, OmL, OmR, JL, JR, kL, kR, v, om, tuple(R[6:9]), self.g, f0, fw, a, d,
+                         dd, self.free_flags, self.hinge_params)
+        return a, d, (QL, QR, OmL, OmR), res
 
     def __call__(self, t: float, rots: NDArray, y: NDArray) -> tuple[NDArray, NDArray]:
-        st, a, d, dd, out = self.evaluate(t, rots, y)
-        free = np.flatnonzero(self.free)
-        R = np.asarray(st.R)
-        xdot = np.einsum("...ij,...j->...i", R, np.asarray(st.v))
-        comps = [xdot, out[..., 0:3], out[..., 3:6]]
-        comps += [d[..., w, free] for w in range(2)] + [dd[..., w, free] for w in range(2)]
-        ydot = np.concatenate(comps, axis=-1)
-        ydot = np.moveaxis(ydot, -1, 0) if self.batch else ydot
-        return y[None, 6:9], ydot
+        a, d, _, (a0, acc, _, _) = self.evaluate(t, rots, y)
+        yl, R = _split(y), _split(rots[0])
+        free = [3 * w + k for w in range(2) for k in range(3) if self.free[k]]
+        ydot = list(R_.mv(tuple(R), tuple(yl[3:6]))) + list(a0) + [d[i] for i in free] + [acc[i] for i in free]
+        return y[None, 6:9], _join(ydot)
 
     def pack(self, s: State) -> tuple[NDArray, NDArray]:
         from .joints import joint_state
@@ -637,10 +644,35 @@ class _MixedProblem(_Problem):
     def record(self, t: float, rots: NDArray, y: NDArray) -> tuple[NDArray, NDArray, Any]:
         from .joints import angle_jacobian
 
-        st, a, d, dd, out = self.evaluate(t, rots, y)
-        act = out[..., 6:].reshape(out.shape[:-1] + (2, 3))
-        tau_w = np.linalg.solve(np.swapaxes(angle_jacobian(a), -1, -2), act[..., None])[..., 0]
-        return rots.copy(), y.copy(), (tau_w, np.asarray(st.Q), np.asarray(st.Omega), a, act)
+        a, _, (QL, QR, OmL, OmR), (_, _, act, _) = self.evaluate(t, rots, y)
+        b = self.batch
+        Q = np.moveaxis(_join(list(QL) + list(QR)).reshape((2, 3, 3) + b), (0, 1, 2), (-3, -2, -1))
+        Om = np.moveaxis(_join(list(OmL) + list(OmR)).reshape((2, 3) + b), (0, 1), (-2, -1))
+        alpha = np.moveaxis(_join(a).reshape((2, 3) + b), (0, 1), (-2, -1))
+        act = np.moveaxis(_join(act).reshape((2, 3) + b), (0, 1), (-2, -1))
+        tau_w = np.linalg.solve(np.swapaxes(angle_jacobian(alpha), -1, -2), act[..., None])[..., 0]
+        return rots.copy(), y.copy(), (tau_w, Q, Om, alpha, act)
+
+    def records(self, laws: NDArray, y: NDArray, actuator: NDArray) -> tuple:
+        """What :meth:`record` returns beyond the state, for saved times of the compiled path: from the angle laws
+        ``(m, 1 or B, 30)`` there (:func:`fwmav._accelerated._tabulate_angles`), the vectors ``(m, n, *batch)``
+        and the actuator torques ``(m, B, 6)``."""
+        from .joints import angle_jacobian, wing_motion
+
+        m, b = y.shape[0], self.batch
+        laws = laws[..., :18].reshape((m,) + (b if laws.shape[1] > 1 else (1,) * len(b)) + (2, 3, 3))
+        laws = np.array(np.broadcast_to(laws, (m,) + b + (2, 3, 3)))
+        vec = np.moveaxis(y, 1, -1)
+        nf = self.nf
+        for w in range(2):
+            for j, k in enumerate(np.flatnonzero(self.free)):
+                laws[..., w, k, 0] = vec[..., 9 + w * nf + j]
+                laws[..., w, k, 1] = vec[..., 9 + (2 + w) * nf + j]
+        alpha, rate = laws[..., 0], laws[..., 1]
+        Q, Om, _ = wing_motion(alpha, rate, 0 * alpha, self.beta)
+        act = actuator.reshape((m,) + b + (2, 3))
+        tau_w = np.linalg.solve(np.swapaxes(angle_jacobian(alpha), -1, -2), act[..., None])[..., 0]
+        return tau_w, Q, Om, alpha, act
 
     def unpack_many(self, times: NDArray, rots: NDArray, y: NDArray, extra: list | None) -> tuple[State, NDArray]:
         extra, r, vec = self._blocks(times, rots, y, extra)
@@ -1017,6 +1049,12 @@ def _simulate(vehicle: Vehicle, state0: State, duration: float, dt: float, *,
         raise ValueError(
             f"state0 batch shape {state0.batch_shape} does not broadcast with the vehicle's "
             f"{vehicle.batch_shape}") from None
+    hinge_batch = getattr(hinge, "batch_shape", ())
+    try:  # batched joint laws (a stiffness sweep) make a batch of their own
+        batch = np.broadcast_shapes(batch, hinge_batch)
+    except ValueError:
+        raise ValueError(f"hinge parameters of batch shape {hinge_batch} do not broadcast with the run's batch "
+                         f"{batch}") from None
     beat_steps = 0
     if feedback is not None:
         beat_steps = _feedback_steps(feedback, dt, tab)

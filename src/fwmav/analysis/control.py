@@ -35,7 +35,6 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.linalg import expm, solve_discrete_are
 
 from ..kinematics import Flapping, HoverFamily
 from ..state import State
@@ -444,6 +443,8 @@ def hover_controller(orbit: PeriodicOrbit, *, family: Callable | None = None, pa
     if not tol > 0:
         raise ValueError(f"position_tolerance must be > 0, got {position_tolerance}")
     qs[[i for i, nm in enumerate(names) if nm in ("x", "y", "z")]] = tol
+    from scipy.linalg import expm, solve_discrete_are  # (lazily: ``import fwmav`` does not import scipy)
+
     if design == "beat_map":
         Ad, Bd = _beat_map(orbit, family, p_star, tr, full)
         names = names + tuple(f"previous {i}" for i in inputs)
