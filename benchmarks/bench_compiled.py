@@ -286,28 +286,62 @@ def hover(smoke: bool) -> list[dict]:
 
 _COMPILE_PROBE = """
 import time
+from dataclasses import replace
 t0 = time.perf_counter()
 import fwmav as fw
-fly = fw.presets.drosophila(); o = fly.hover
-t1 = time.perf_counter()
+fly = fw.presets.drosophila(); o = fly.hover  # (one compiled shape-driven period with aerodynamics)
 tr = fw.simulate(fly.vehicle, o.state, o.period, o.period / 120, kinematics=o.kinematics, aero=fly.aero)
+t1 = time.perf_counter()
 tr = fw.simulate(fly.vehicle, fly.initial_state, 1e-3, 1.0, wing_torques=[[1e-13] * 3] * 2, method="rkmk45")
 t2 = time.perf_counter()
-print(t1 - t0, t2 - t1, tr.path)
+bee = fw.presets.robobee(); T = 1 / bee.frequency
+tr = fw.simulate(bee.vehicle, bee.initial_state, T, T / 200, kinematics=bee.kinematics,
+                 aero=replace(bee.aero, rotational_damping=5.0), passive=("pitch",), hinge=bee.hinge)
+t3 = time.perf_counter()
+print(t1 - t0, t2 - t1, t3 - t2, tr.path)
+"""
+
+
+_FLOOR_PROBE = """
+import time
+t0 = time.perf_counter()
+import numpy as np
+import numba
+
+@numba.njit(cache=True)
+def total(x):
+    s = 0.0
+    for i in range(x.shape[0]):
+        s += x[i]
+    return s
+
+total(np.ones(3))
+print(time.perf_counter() - t0)
 """
 
 
 def compile_times() -> list[dict]:
-    """First fixed-step and adaptive run in a fresh process: cold (empty cache), then warm (from the cache)."""
+    """In fresh processes: import and the first shape-driven run, then the first adaptive (torque-driven) and the
+    first mixed-mode run, each compiling its mode, cold (empty cache) then warm (from the cache);
+    and numba's own floor for a warm start, a one-loop cached function from the same start (numpy and numba
+    imports, the first dispatch, the cache load)."""
     rows = []
     with tempfile.TemporaryDirectory() as cache:
         env = {**os.environ, "FWMAV_CACHE_DIR": cache}
         for label in ("cold (empty cache)", "warm (from the cache)", "warm (from the cache)"):
             r = subprocess.run([sys.executable, "-c", _COMPILE_PROBE], capture_output=True, text=True, env=env,
                                cwd=ROOT, timeout=600)
-            imp, first, path = r.stdout.split()
-            rows.append({"case": f"compile: {label}", "import_s": float(imp), "first_runs_s": float(first),
-                         "path": path})
+            shape, adaptive, mixed, path = r.stdout.split()
+            rows.append({"case": f"compile: {label}", "shape_s": float(shape), "adaptive_s": float(adaptive),
+                         "mixed_s": float(mixed), "path": path})
+    with tempfile.TemporaryDirectory() as floor:
+        probe = os.path.join(floor, "probe.py")
+        with open(probe, "w") as f:
+            f.write(_FLOOR_PROBE)
+        ts = [float(subprocess.run([sys.executable, probe], capture_output=True, text=True, cwd=floor,
+                                   timeout=600).stdout) for _ in range(1 + REPEATS)][1:]  # (the first: cold)
+    rows.append({"case": "numba's floor: a one-loop cached function, warm", "min_s": min(ts),
+                 "median_s": statistics.median(ts)})
     return rows
 
 
@@ -346,8 +380,11 @@ def main(argv: list[str] | None = None) -> dict:
     for r in out["hover"]:
         print(f"{r['case']:<62} {r['min_s']:10.2f} {r['median_s']:10.2f} s")
     for r in out.get("compile", []):
-        print(f"{r['case']:<40} import {r['import_s']:.2f} s, first fixed-step + adaptive runs "
-              f"{r['first_runs_s']:.2f} s ({r['path']})")
+        if "min_s" in r:
+            print(f"{r['case']:<40} {r['min_s']:.2f} / {r['median_s']:.2f} s")
+            continue
+        print(f"{r['case']:<40} import + first shape-driven run {r['shape_s']:.2f} s, then first adaptive "
+              f"{r['adaptive_s']:.2f} s, first mixed {r['mixed_s']:.2f} s ({r['path']})")
     return out
 
 

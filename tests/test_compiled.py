@@ -28,6 +28,7 @@ if _jit.backend() is None:  # FWMAV_JIT=0 or a broken numba: nothing compiled to
 from fwmav import _compiled as C  # noqa: E402
 
 FLY = fw.presets.drosophila()
+BEE = fw.presets.robobee()
 
 
 @pytest.fixture(autouse=True)
@@ -340,6 +341,11 @@ def test_runs_that_cannot_compile_say_why():
         "adaptive shape-driven": dict(common, kinematics=o.kinematics, aero=FLY.aero, method="rkmk45"),
         "t_eval and events": dict(vehicle=FLY.vehicle, state0=o.state, duration=1e-4, dt=1.0, method="rkmk45",
                                   t_eval=[0.0, 5e-5]),
+        "joint laws (hinge) of a torque-driven run": dict(vehicle=BEE.vehicle, state0=BEE.initial_state,
+                                                          duration=2e-5, dt=1e-5, wing_torques=np.zeros((2, 3)),
+                                                          hinge=BEE.hinge),
+        "adaptive mixed-mode": dict(vehicle=BEE.vehicle, state0=BEE.initial_state, duration=2e-5, dt=1e-5,
+                                    kinematics=BEE.kinematics, passive=("pitch",), hinge=BEE.hinge, method="rkmk45"),
     }
     for why, kw in cases.items():
         tr = fw.simulate(**kw)

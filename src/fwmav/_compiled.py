@@ -29,7 +29,7 @@ from typing import Any
 
 import numba
 import numpy as np
-from numba import literally, njit, prange, types
+from numba import njit, prange
 from numba.extending import overload, register_jitable
 
 from . import _jit
@@ -283,9 +283,10 @@ def _quasi_steady(ap: Any, elem: Any, c: dyn.Constants, R: tuple, QL: tuple, QR:
 # --------------------------------------------------------------------------- the vector field
 
 
-#: The modes of a run, a compile-time constant of the loops (``numba.literally``): each mode compiles only its
-#: own vector field.
-MODE_TORQUE, MODE_SHAPE, MODE_MIXED = 0, 1, 2
+#: The mode of a run, passed to the loops as a marker whose *type* (not value) tells the mode: numba compiles one
+#: specialization per type, and each holds only its own vector field (``_field``). (A literal value would do the
+#: same through ``numba.literally``, but a call from Python then retypes the entry point: ~4 ms per call.)
+MODE_TORQUE, MODE_SHAPE, MODE_MIXED = np.int8(0), np.int16(1), np.int32(2)
 #: Mixed mode's joint row (in place of the torques): passive flags (3), the stroke-plane tilt ``P`` (9) and the
 #: joint laws (48, :func:`fwmav.joints.hinge_rows`).
 N_JOINT = 60
@@ -379,17 +380,19 @@ def _field_mixed(mode: int, c: dyn.Constants, tau: Any, ap: Any, elem: Any, g: f
 
 def _field(mode: int, c: Any, tau: Any, ap: Any, elem: Any, g: float, rot: Any, vec: Any, kin: Any, rates: Any,
            dy: Any, wt: Any) -> None:
-    """The Lie system of one vehicle in mode ``mode`` (a literal): ``rates (k, 3)``, ``dy (n,)`` at
-    ``rot (k, 9)``, ``vec (n,)``; resolved at compile time to one of the three fields."""
+    """The Lie system of one vehicle in mode ``mode`` (a marker, :data:`MODE_TORQUE` ...): ``rates (k, 3)``,
+    ``dy (n,)`` at ``rot (k, 9)``, ``vec (n,)``; resolved at compile time to one of the three fields."""
     raise NotImplementedError("compiled only")
 
 
-@overload(_field, prefer_literal=True, jit_options=OPTIONS)
+#: The vector field of each mode, by the bit width of its marker's type.
+_FIELDS = {8: _field_torque, 16: _field_shape, 32: _field_mixed}
+
+
+@overload(_field, jit_options=OPTIONS)
 def _field_of_mode(mode, c, tau, ap, elem, g, rot, vec, kin, rates, dy, wt):  # noqa: ANN001, ANN202
     # (no annotations: numba compares this signature with the implementation's, annotations included)
-    if not isinstance(mode, types.IntegerLiteral):
-        return None
-    impl = {MODE_TORQUE: _field_torque, MODE_SHAPE: _field_shape, MODE_MIXED: _field_mixed}[mode.literal_value]
+    impl = _FIELDS[mode.bitwidth]
 
     def field(mode, c, tau, ap, elem, g, rot, vec, kin, rates, dy, wt):  # noqa: ANN001, ANN202
         impl(mode, c, tau, ap, elem, g, rot, vec, kin, rates, dy, wt)
@@ -566,7 +569,6 @@ def fixed_steps(mode: int, P: Any, tau: Any, ap: Any, elem: Any, g: float, rot: 
     ``failed[b]``: the first step whose result is not finite (the vehicle then stops), else -1. ``mode``
     (:data:`MODE_TORQUE`, :data:`MODE_SHAPE`, :data:`MODE_MIXED`) is compiled in: one specialization per mode.
     """
-    literally(mode)
     for b in range(rot.shape[0]):
         _fixed_one(b, mode, P, tau, ap, elem, g, rot, vec, times, table, rows, end_rows, save_row, A, Bw, cg,
                    out_rot, out_vec, out_wt, failed)
@@ -578,7 +580,6 @@ def fixed_steps_parallel(mode: int, P: Any, tau: Any, ap: Any, elem: Any, g: flo
                          out_rot: Any, out_vec: Any, out_wt: Any, failed: Any) -> None:
     """:func:`fixed_steps` with the vehicles shared among numba's threads (``prange``; compiled on first use,
     by a batch run with more than one thread)."""
-    literally(mode)
     for vehicle in prange(rot.shape[0]):
         b = np.int64(vehicle)  # (a prange index is unsigned: mixed with signed ints it would become a float)
         _fixed_one(b, mode, P, tau, ap, elem, g, rot, vec, times, table, rows, end_rows, save_row, A, Bw, cg,
@@ -589,7 +590,6 @@ def fixed_steps_parallel(mode: int, P: Any, tau: Any, ap: Any, elem: Any, g: flo
 def evaluate(mode: int, P: Any, tau: Any, ap: Any, elem: Any, g: float, rot: Any, vec: Any, kin: Any,
              rates: Any, dy: Any, wt: Any) -> None:
     """The vector field of every vehicle at one time: ``rates (B, k, 3)``, ``dy (B, n)``, ``wt (B, 6)``."""
-    literally(mode)
     A = np.zeros((1, 1))
     zero, one, cg = np.int64(0), np.int64(1), A.shape[0] < 0
     k_rot, n_vec = rot.shape[1], vec.shape[1]
@@ -639,7 +639,6 @@ def adaptive_steps(mode: int, cg: bool, P: Any, tau: Any, ap: Any, elem: Any, g:
     2 step-size underflow, 3 non-finite
     state); returns the number of rows written.
     """
-    literally(mode)
     B, k_rot, n_vec = rot.shape[0], rot.shape[1], vec.shape[1]
     s = A.shape[0]
     t, t_bound, h, max_step = control[0], control[1], control[2], control[3]
