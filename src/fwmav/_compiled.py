@@ -89,7 +89,12 @@ except OSError:  # read-only home: compile every session
     _CACHE = False
 
 ZERO6 = dyn.ZERO6
-N_CONST = 150  # body mass (1), body inertia (9), and per wing 7 blocks (63), hinge, com (6), mass (1)
+N_CONST = 150
+#: Why the loop levels (``_stages``, ``_fixed_vehicle``, ``_fixed_one``) are inlined into the entry points at numba's
+#: IR level (``inline="always"``): a call between compiled functions links the callee's LLVM module into the
+#: caller's and optimizes the whole again, so each level re-optimized the vector field below it. Inlined, each
+#: entry point optimizes it once: a cold shape-driven + mixed-mode compile took 35-42 s instead of 59-74 s.
+INLINE = "always"  # body mass (1), body inertia (9), and per wing 7 blocks (63), hinge, com (6), mass (1)
 
 
 # --------------------------------------------------------------------------- packing (Python side)
@@ -413,7 +418,7 @@ def _exp_right(out: Any, rot: Any, sigma: Any, scale: float) -> None:
             out[j, e] = M[e]
 
 
-@njit(cache=_CACHE, **OPTIONS)
+@njit(inline=INLINE, **OPTIONS)
 def _stages(mode: int, c: dyn.Constants, tau: Any, ap: Any, elem: Any, g: float, h: float, rot: Any,
             vec: Any, A: Any, cg: bool, kin: Any, K: Any, L: Any, first: int, upto: int, rs: Any, ys: Any,
             sig: Any, rates: Any, wt: Any, wt0: Any) -> None:
@@ -423,8 +428,8 @@ def _stages(mode: int, c: dyn.Constants, tau: Any, ap: Any, elem: Any, g: float,
     Crouch-Grossman: ``R_i = R exp(h a_i1 K_1) ... exp(h a_i,i-1 K_i-1)``, ``K_i = f_i``.
     ``first = 1``: ``K[0]``, ``L[0]`` already hold the first stage (FSAL). ``upto = 1`` evaluates the
     vector field once, at ``(rot, vec)``. ``wt0``: the actuator torques of stage 0 (shape-driven, mixed), ``rates``
-    the raw rates of the last stage evaluated. (The only call of the vector field in this module: each
-    call site would compile the whole kernel once more.)
+    the raw rates of the last stage evaluated. (The only call of the vector field in this module; the field
+    itself compiles once per mode and is linked into each entry point that inlines this function.)
     """
     k = rot.shape[0]
     for i in range(first, upto):
@@ -497,7 +502,7 @@ def _axpy(y: Any, a: float, x: Any) -> None:
 # --------------------------------------------------------------------------- fixed-step loop
 
 
-@njit(cache=_CACHE, **OPTIONS)
+@njit(inline=INLINE, **OPTIONS)
 def _fixed_vehicle(mode: int, c: dyn.Constants, tb: Any, ap: Any, elem: Any, g: float, r0: Any, y0: Any,
                    times: Any, table: Any, kb: int, rows: Any, end_rows: Any, save_row: Any, A: Any, Bw: Any,
                    cg: bool, out_rot: Any, out_vec: Any, out_wt: Any) -> int:
@@ -544,7 +549,7 @@ def _fixed_vehicle(mode: int, c: dyn.Constants, tb: Any, ap: Any, elem: Any, g: 
     return -1
 
 
-@njit(cache=_CACHE, **OPTIONS)
+@njit(inline=INLINE, **OPTIONS)
 def _fixed_one(b: int, mode: int, P: Any, tau: Any, ap: Any, elem: Any, g: float, rot: Any, vec: Any,
                times: Any, table: Any, rows: Any, end_rows: Any, save_row: Any, A: Any, Bw: Any, cg: bool,
                out_rot: Any, out_vec: Any, out_wt: Any, failed: Any) -> None:
