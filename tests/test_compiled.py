@@ -198,6 +198,24 @@ def test_mixed_mode_1000_steps_and_a_stiffness_sweep_equal_numpy():
     assert np.all(np.diff(amp) < 0)  # a stiffer flexure pitches less
 
 
+def test_mixed_mode_with_a_stack_of_angle_laws_equals_numpy():
+    """One angle law per vehicle (``StackedKinematics``, as the passive trims use), with as many vehicles as a
+    chunk has stage times: compiled equals the NumPy path."""
+    from fwmav.analysis import StackedKinematics
+    from fwmav.kinematics import HoverFamily
+
+    family = HoverFamily.from_kinematics(BEE.kinematics)
+    B, T = 5, family.period  # 2 rkmk4 steps: 5 distinct stage and end times (0, h/2 ... 2h), one per vehicle
+    kin = StackedKinematics([family(np.asarray(family.p0) * (1.0 + 0.05 * i)) for i in range(B)])
+    s0 = BEE.initial_state
+    st = fw.State(*(np.broadcast_to(np.asarray(getattr(s0, k)), (B,) + np.shape(getattr(s0, k)))
+                    for k in ("R", "x", "Q", "v", "omega", "Omega")))
+    a, b = both(vehicle=BEE.vehicle, state0=st, duration=2 * T / 200, dt=T / 200, kinematics=kin, aero=BEE.aero,
+                passive=("pitch",), hinge=BEE.hinge)
+    assert_same(a, b, 1e-12)
+    assert np.abs(a.joint_angles - b.joint_angles).max() <= 1e-12
+
+
 # --------------------------------------------------------------------------- trajectories
 
 

@@ -50,7 +50,7 @@ def plan(prob: Any, adaptive: bool, t_eval: Any = None, events: Any = None) -> t
         return None, "wing_torques is a user callable (t, state)"
     mixed = getattr(prob, "mixed", False)
     if getattr(prob, "hinge", None) is not None and not mixed:
-        return None, "joint laws (hinge) of a torque-driven run run on the NumPy path"
+        return None, "joint laws (hinge) of a torque-driven run take the NumPy path"
     why = compilable_aero(prob.aero)
     if why is not None:
         return None, why
@@ -163,7 +163,7 @@ def _tabulate_angles(prob: Any, times: NDArray) -> NDArray:
 
     arr = np.asarray(_user("kinematics", prob.flapping.wing_angles, times), dtype=float)
     m = times.shape[0]
-    if arr.shape[:1] != (m,):  # a stack of laws: (B, m, 2, 3, 3)
+    if arr.ndim == 5:  # a stack of laws: (B, m, 2, 3, 3)
         arr = np.moveaxis(arr, 1, 0)
     if not np.isfinite(arr).all():
         raise CallableError("kinematics", "returned non-finite angles")

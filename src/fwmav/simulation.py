@@ -566,30 +566,23 @@ class _MixedProblem(_Problem):
         torques = np.concatenate([np.asarray(e[4]) for e in blocks]) if blocks else None
         return {"hinge": self.hinge, "joint_angles": angles, "joint_torques": torques}
 
-    def prescribed(self, t: float) -> tuple[NDArray, NDArray, NDArray]:
-        """Angles, rates, accelerations ``(2, 3)`` of both wings from the laws at ``t`` (``(B, 2, 3)`` for a
-        stack of laws, one per vehicle)."""
-        arr = self.flapping.wing_angles(float(t))  # (..., 2, 3, 3): wing, angle, derivative
-        return arr[..., 0], arr[..., 1], arr[..., 2]
-
     def angle_rows(self, t: float, y: NDArray) -> tuple[list, list, list]:
         """The six wing angles, rates and prescribed accelerations at ``t`` as components (left wing first): the
-        prescribed ones from the laws, the passive ones from the vectors ``y``."""
-        arr = self.flapping.wing_angles(float(t))  # (..., 2, 3, 3): wing, angle, derivative
+        prescribed ones from the laws (``(..., 2, 3, 3)``: wing, angle, derivative; ``(B, ...)`` for a stack of
+        laws, one per vehicle), the passive ones from the vectors ``y``."""
+        laws = self.flapping.wing_angles(float(t))
         nf = self.nf
-        rows: list[list] = [[], [], []]
+        rows: tuple[list, list, list] = ([], [], [])
         for w in range(2):
             j = 0
             for k in range(3):
-                law = [arr[..., w, k, n] for n in range(3)]
-                law = [float(x) if np.ndim(x) == 0 else x for x in law]
+                comps = [laws[..., w, k, n] for n in range(3)]
                 if self.free[k]:
-                    law[0], law[1] = y[9 + w * nf + j], y[9 + 2 * nf + w * nf + j]
-                    law = [float(x) if np.ndim(x) == 0 else x for x in law]
+                    comps[0], comps[1] = y[9 + w * nf + j], y[9 + (2 + w) * nf + j]
                     j += 1
-                for n in range(3):
-                    rows[n].append(law[n])
-        return rows[0], rows[1], rows[2]
+                for row, x in zip(rows, comps, strict=True):
+                    row.append(float(x) if np.ndim(x) == 0 else x)
+        return rows
 
     def evaluate(self, t: float, rots: NDArray, y: NDArray) -> tuple:
         """Components at ``t``: angles, rates, wing frames and the kernel's ``(a0, alpha_ddot, actuator, tau)``;

@@ -91,7 +91,7 @@ class StackedKinematics:
         return float(betas.pop())
 
     def wing_angles(self, t: ArrayLike) -> NDArray:
-        """The members' angle laws at a scalar ``t``: ``(B, 2, 3, 3)`` (see
+        """The members' angle laws at ``t``: ``(B, *t.shape, 2, 3, 3)`` (see
         :meth:`fwmav.kinematics.Flapping.wing_angles`); every member must have angle laws."""
         if not all(hasattr(k, "wing_angles") for k in self._unique):
             raise TypeError("every stacked kinematics must have angle laws (fwmav.kinematics.Flapping)")
