@@ -91,11 +91,12 @@ class _Packed:
         self.be = be
         self.B = math.prod(prob.batch)
         self.P = be.pack_constants(prob.consts, prob.batch)
-        tau = np.zeros((1, 6)) if prob.torques is None else np.broadcast_to(
-            np.asarray(prob.torques, dtype=float), prob.batch + (2, 3)).reshape(-1, 6)
-        self.tau = np.array(tau, dtype=float, order="C")  # (writable copies: one compiled signature)
         if prob.mode == "mixed":  # the joint row takes the torques' place
             self.tau = be.pack_joints(prob.free_flags, prob.P, prob.hinge_params, prob.batch)
+        else:
+            tau = np.zeros((1, 6)) if prob.torques is None else np.broadcast_to(
+                np.asarray(prob.torques, dtype=float), prob.batch + (2, 3)).reshape(-1, 6)
+            self.tau = np.array(tau, dtype=float, order="C")  # (writable copies: one compiled signature)
         self.mode = {"torque": be.MODE_TORQUE, "shape": be.MODE_SHAPE, "mixed": be.MODE_MIXED}[prob.mode]
         self.ap, self.elem = be.pack_aero(prob.aero, prob.vehicle)
         self.A, self.b, self.c, self.e, self.cg = be.pack_tableau(tab)

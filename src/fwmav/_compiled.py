@@ -89,12 +89,12 @@ except OSError:  # read-only home: compile every session
     _CACHE = False
 
 ZERO6 = dyn.ZERO6
-N_CONST = 150
+N_CONST = 150  # body mass (1), body inertia (9), and per wing 7 blocks (63), hinge, com (6), mass (1)
 #: Why the loop levels (``_stages``, ``_fixed_vehicle``, ``_fixed_one``) are inlined into the entry points at numba's
 #: IR level (``inline="always"``): a call between compiled functions links the callee's LLVM module into the
 #: caller's and optimizes the whole again, so each level re-optimized the vector field below it. Inlined, each
 #: entry point optimizes it once: a cold shape-driven + mixed-mode compile took 35-42 s instead of 59-74 s.
-INLINE = "always"  # body mass (1), body inertia (9), and per wing 7 blocks (63), hinge, com (6), mass (1)
+INLINE = "always"
 
 
 # --------------------------------------------------------------------------- packing (Python side)

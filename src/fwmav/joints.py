@@ -46,7 +46,7 @@ from numpy.typing import ArrayLike, NDArray
 from . import _rows as R_
 from . import _validation as val
 from ._jit import compiled_as, kernel
-from .dynamics import mixed_driven
+from .dynamics import _stack, mixed_driven
 from .kinematics import _rot, angle_motion
 from .vehicle import MIRROR
 
@@ -82,7 +82,7 @@ def angle_jacobian(alpha: ArrayLike) -> NDArray:
     For the left wing ``J = [-R_y(psi) R_x(-theta) e_z, R_y(psi) e_x, -e_y]`` (the axes of
     :func:`fwmav.kinematics.angle_frame`), for the right wing ``J_R = -S J(alpha_R)``.
     """
-    from .kinematics import _components, wing_frames
+    from .kinematics import wing_frames
 
     alpha = np.asarray(alpha, dtype=float)
     a = tuple(alpha[..., w, k] for w in range(2) for k in range(3))
@@ -90,7 +90,8 @@ def angle_jacobian(alpha: ArrayLike) -> NDArray:
     JL, JR = wing_frames(a[:3], zero, a[3:], zero, _IDENTITY)[4:6]
     out = []
     for J in (JL, JR):  # columns -> rows of J^T, then transposed
-        out.append(np.swapaxes(_components(J[0] + J[1] + J[2], alpha.shape[:-2] + (3, 3)), -1, -2))
+        rows = _stack(J[0] + J[1] + J[2], (3, 3))  # (the columns, as the rows of J^T)
+        out.append(np.swapaxes(np.broadcast_to(rows, alpha.shape[:-2] + (3, 3)), -1, -2))
     return np.stack(out, axis=-3)
 
 
@@ -380,10 +381,10 @@ def mixed_rows(c: Any, QL: tuple, QR: tuple, OmL: tuple, OmR: tuple, JL: tuple, 
             i = 3 * w + k
             if free[k] != 0.0:
                 acc.append(y[j])
-                act.append(0.0 * y[j])
+                act.append(0.0)
                 j += 1
             else:
-                acc.append(dd[i] + 0.0 * out[0])
+                acc.append(dd[i])
                 act.append(R_.dot(J[k], tau) - th[i])
     return (out[0], out[1], out[2], out[3], out[4], out[5]), acc, act, out[6:]
 
@@ -441,7 +442,6 @@ def mixed_accelerations(vehicle: Any, state: Any, alpha: ArrayLike, alpha_dot: A
         _force_rows,
         _gravity,
         _rows,
-        _stack,
         _state_rows,
         constants,
         external_forces,

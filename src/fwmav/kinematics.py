@@ -40,6 +40,7 @@ from numpy.typing import ArrayLike, NDArray
 from . import _rows as R_
 from . import _validation as val
 from ._jit import kernel
+from .dynamics import _stack
 from .lie import cross
 from .vehicle import MIRROR
 
@@ -471,17 +472,7 @@ def angle_motion(phi: NDArray, theta: NDArray, psi: NDArray) -> tuple[NDArray, N
     (p, dp, ddp), (t, dt, ddt), (s, ds, dds) = (np.asarray(x, dtype=float) for x in (phi, theta, psi))
     Q, J1, J2, J3, Omega, kappa = angle_frame(p, t, s, dp, dt, ds)
     Omega_dot = R_.add(R_.add(R_.add(R_.scale(ddp, J1), R_.scale(ddt, J2)), R_.scale(dds, J3)), kappa)
-    shape = np.broadcast_shapes(p.shape, t.shape, s.shape, dp.shape, dt.shape, ds.shape)
-    return _components(Q, shape + (3, 3)), _components(Omega, shape + (3,)), _components(Omega_dot, shape + (3,))
-
-
-def _components(comps: tuple, shape: tuple[int, ...]) -> NDArray:
-    """Stack components (floats or arrays) into an array ``shape`` (the last axes: the components)."""
-    out = np.empty(shape)
-    flat = out.reshape(shape[: len(shape) - (2 if len(comps) == 9 else 1)] + (len(comps),))
-    for j, x in enumerate(comps):
-        flat[..., j] = x
-    return out
+    return _stack(Q, (3, 3)), _stack(Omega, (3,)), _stack(Omega_dot, (3,))
 
 
 @dataclass(frozen=True)
