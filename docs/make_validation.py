@@ -178,20 +178,56 @@ def hover_sections() -> list[str]:
     return out
 
 
+def _passive_run(pre: fw.presets.Preset, vehicle: fw.Vehicle) -> tuple[dict, float]:
+    """The passive-pitch run of this section (4 wingbeats, 150 steps per beat): the pitch response and the
+    vertical aerodynamic force over the last wingbeat per weight."""
+    from dataclasses import replace
+
+    f = pre.frequency
+    T = 1 / f
+    aero = replace(pre.aero, rotational_damping=5.0)
+    traj = fw.simulate(vehicle, pre.initial_state, 4 * T, T / 150, kinematics=pre.kinematics, aero=aero,
+                       passive=("pitch",), hinge=pre.hinge)
+    loads = fw.report.aero_loads(traj)
+    vertical = sum(loads.vertical_force(k) for k in loads.terms)
+    last = traj.t >= traj.t[-1] - T * (1 - 1e-9)
+    lift = float(np.trapezoid(vertical[last], traj.t[last]) / (traj.t[last][-1] - traj.t[last][0]))
+    return fw.report.pitch_response(traj, f), lift / (float(vehicle.total_mass) * 9.81)
+
+
+def spar_wing(pre: fw.presets.Preset, share: float) -> fw.Wing:
+    """The preset's wing with ``share`` of its mass moved from the uniform plate into a leading-edge spar (a
+    uniform rod on the span axis, :meth:`fwmav.Planform.plate`); same total mass, planform and hinge."""
+    w = pre.vehicle.wing
+    pf, m = w.planform, float(w.mass)
+    mass, com, J = pf.plate((1 - share) * m / pf.area, spar_mass=share * m)
+    return fw.Wing(mass, J, com=com, hinge=w.hinge, planform=pf)
+
+
 def passive_pitch_section() -> list[str]:
-    """RoboBee with a prescribed stroke and the pitch passive on its flexure (mixed mode), beside the literature."""
+    """RoboBee with a prescribed stroke and the pitch passive on its flexure (mixed mode), beside the literature,
+    and the response's sensitivity to the wing's mass distribution."""
     from dataclasses import replace
 
     pre = fw.presets.robobee()
     f = pre.frequency
-    T = 1 / f
-    aero = replace(pre.aero, rotational_damping=5.0)
-    traj = fw.simulate(pre.vehicle, pre.initial_state, 4 * T, T / 150, kinematics=pre.kinematics, aero=aero,
-                       passive=("pitch",), hinge=pre.hinge)
-    r = fw.report.pitch_response(traj, f)
+    r, lift = _passive_run(pre, pre.vehicle)
     R = pre.vehicle.wing.planform.length
     tip = np.pi * np.deg2rad(r["stroke_amplitude_deg"]) * f * R  # mid-stroke tip speed of a sinusoidal stroke
     k = float(pre.hinge.pitch.stiffness)
+    cbar = pre.vehicle.wing.planform.mean_chord
+    # The wing's inertial pitching moment at stroke reversal, phi_ddot |int x r dm| (the wing vertical), against
+    # the flexure's moment at 90 deg of twist: the product of inertia about the hinge is -int x r dm.
+    phi_ddot = 0.5 * np.deg2rad(r["stroke_amplitude_deg"]) * (2 * np.pi * f) ** 2
+    inertial = phi_ddot * abs(float(pre.vehicle.wing.hinge_inertia[0, 1]))
+    sweep = ["| spar share of the wing mass | CoM behind the pitch axis (mean chords) | pitch inertia about the "
+             "axis (kg m^2) | mid-stroke hinge angle | pitch amplitude | lift/weight |", "|---|---|---|---|---|---|"]
+    for share in (0.0, 0.25, 0.5, 0.75):
+        wing = spar_wing(pre, share)
+        rs, ls = (r, lift) if share == 0.0 else _passive_run(pre, replace(pre.vehicle, wing=wing, right_wing=None))
+        sweep.append(f"| {share:.0%}{' (the preset: a uniform plate)' if share == 0.0 else ''} | "
+                     f"{-float(wing.com[0]) / cbar:.2f} | {float(wing.hinge_inertia[1, 1]):.2e} | "
+                     f"{rs['midstroke_hinge_angle_deg']:.1f} deg | {rs['pitch_amplitude_deg']:.1f} deg | {ls:.2f} |")
     return ["", "## Passive pitch: RoboBee on its flexure", "",
             f"Mixed mode (`examples/passive_pitch.py`): the preset's stroke ({r['stroke_amplitude_deg']:.0f} deg peak "
             f"to peak at {f:g} Hz, prescribed), the pitch passive on a {1e6 * k:.2g} uN m/rad flexure, quasi-steady "
@@ -208,14 +244,26 @@ def passive_pitch_section() -> list[str]:
             f"| phase of pitch relative to stroke (first harmonics) | not obtained | Whitney & Wood 2010 | "
             f"{r['pitch_lead_deg']:+.1f} deg |", "",
             "Not tuned. The model's wing turns further than the measured one: its mid-stroke hinge angle exceeds "
-            "Chen et al.'s ~70 deg and its pitch sweeps past the horizontal. Reasons, in the order we suspect: the "
-            "wing is not theirs (our 15 mm RoboBee wing with an assumed 3.2 mm chord and the span axis on the "
-            "leading edge, against their 54 mm^2, 4 mm-chord wing), so the same flexure meets a larger "
-            "aerodynamic moment; the quasi-steady centre of pressure (Whitney & Wood's 0.82 alpha/pi + 0.05) "
-            "and the rotational-damping coefficient (5 here; 2 in another implementation) set that moment and "
-            "its damping; the model has no hinge stops and a linear flexure. Without the rotational damping the "
-            "rotational-circulation moment drives the passive pitch unstable (it grows without bound): the "
-            "damping term is essential for passive rotation, as Whitney & Wood argue.", ""]
+            "Chen et al.'s ~70 deg and its pitch sweeps past the horizontal, so the wing meets the air almost "
+            f"edge-on at mid-stroke and the vertical force over a beat is {lift:.2f} weights. The first reason is "
+            "the wing's mass distribution, an assumption of the preset: its mass is spread as a uniform plate, "
+            "so its centre of mass lies behind the leading-edge pitch axis by half a chord. The stroke's "
+            f"acceleration at reversal then pitches the wing through its own inertia (the moment "
+            f"phi_ddot |int x r dm| = {1e6 * inertial:.1f} uN m with the wing vertical, {inertial / (k * np.pi / 2):.1f} "
+            f"times the {1e6 * k * np.pi / 2:.1f} uN m the flexure returns at 90 deg of twist), and the wing "
+            "overshoots the horizontal. A RoboBee wing is a carbon-fibre frame (leading-edge spar and veins) under "
+            "a thin polymer membrane, so more of its mass should sit near the axis than a plate's. The table moves a share of the same total mass into a "
+            "leading-edge spar (`Planform.plate(..., spar_mass=...)`, a uniform rod on the span axis); the "
+            "same runs otherwise:", "", *sweep, "",
+            "Chen et al.'s ~70 deg falls between a quarter and half of the mass in the spar; the RoboBee wing's "
+            "actual mass distribution was not found, so the preset keeps the plate and says so in its sources. Other "
+            "reasons, smaller or unquantified: the wing is not theirs (our 15 mm RoboBee wing with an assumed "
+            "3.2 mm chord, against their 54 mm^2, 4 mm-chord wing); the quasi-steady centre of pressure "
+            "(Whitney & Wood's 0.82 alpha/pi + 0.05) and the rotational-damping coefficient (5 here; 2 in "
+            "another implementation) set the aerodynamic moment and its damping; the model has no hinge stops "
+            "and a linear flexure. Without the rotational damping the rotational-circulation moment drives the "
+            "passive pitch unstable (it grows without bound): the damping term is essential for passive "
+            "rotation, as Whitney & Wood argue.", ""]
 
 
 def render(rows: list[Row]) -> str:

@@ -283,6 +283,29 @@ def test_planform_morphology():
     assert J[2, 2] == pytest.approx(J[0, 0] + J[1, 1])
 
 
+def test_plate_with_a_spar_is_the_sum_of_a_plate_and_a_rod():
+    """Closed forms about the hinge for a rectangular plate (chord c, span L from r0, pitch axis x0) and a
+    uniform rod on the span axis; the rod adds nothing about the span axis and pulls the CoM onto it."""
+    c, L, r0, x0, sigma, ms = 0.002, 0.01, 0.001, 0.2, 0.05, 3e-7
+    rect = fw.Planform.rectangular(L, c, root_offset=r0, pitch_axis=x0)
+    m, com, J = rect.plate(sigma, spar_mass=ms)
+    mp = sigma * c * L
+    r2 = ((r0 + L) ** 3 - r0**3) / 3  # int r^2 dr
+    x2 = c**3 * (x0**3 - (x0 - 1) ** 3) / 3  # int x^2 dx over the chord
+    plate_x, plate_r = mp * c * (x0 - 0.5), mp * (r0 + L / 2)
+    H = np.zeros((3, 3))
+    H[0, 0] = sigma * c * r2 + ms * r2 / L
+    H[1, 1] = sigma * L * x2
+    H[2, 2] = H[0, 0] + H[1, 1]
+    H[0, 1] = H[1, 0] = -plate_x * (r0 + L / 2)  # -int x r dm of the plate (the rod has x = 0)
+    assert m == pytest.approx(mp + ms, rel=1e-12)
+    assert np.allclose(com, [plate_x / m, (plate_r + ms * (r0 + L / 2)) / m, 0.0], rtol=1e-12, atol=0)
+    wing = fw.Wing(m, J, com=com)
+    assert np.allclose(wing.hinge_inertia, H, rtol=1e-10, atol=1e-25)
+    with pytest.raises(ValueError, match="spar_mass must be >= 0"):
+        rect.plate(sigma, spar_mass=-1e-9)
+
+
 @pytest.mark.parametrize("build,msg", [
     (lambda: fw.Planform.rectangular(-0.01, 0.002), "span must be > 0"),
     (lambda: fw.Planform.rectangular(0.01, -0.002), "chord must be > 0"),

@@ -3,8 +3,11 @@
 from __future__ import annotations
 
 import importlib.util
+import re
 import sys
 from pathlib import Path
+
+import numpy as np
 
 DOCS = Path(__file__).resolve().parents[1] / "docs"
 
@@ -37,5 +40,11 @@ def test_validation_table_regenerates_and_analytic_rows_agree(tmp_path):
     assert "## Passive pitch: RoboBee on its flexure" in text and "mid-stroke hinge angle" in text
     for mode in ("unstable oscillatory", "fast subsidence", "slow subsidence"):
         assert f"| {mode} |" in text
+    # Moving wing mass into the leading-edge spar brings the centre of mass toward the pitch axis, and the wing
+    # then turns less at mid-stroke and less overall (the sensitivity table of the passive-pitch section).
+    sweep = [line.split("|")[1:-1] for line in text.splitlines() if re.match(r"\| \d+%", line)]
+    com, hinge, amplitude = ([float(row[i].split()[0]) for row in sweep] for i in (1, 3, 4))
+    assert len(sweep) == 4 and np.all(np.diff(com) < 0), sweep
+    assert np.all(np.diff(hinge) < 0) and np.all(np.diff(amplitude) < 0), sweep
     # The committed document is the script's current output.
     assert (DOCS / "validation.md").read_text() == text

@@ -276,22 +276,34 @@ class Planform:
         c = np.asarray(self.chord_fn(eta), dtype=float)
         return r, c, 0.5 * w * self.span
 
-    def plate(self, areal_density: float, n: int = 400) -> tuple[float, NDArray, NDArray]:
-        """Mass, CoM (left-wing frame, from the hinge) and inertia about the CoM of a thin uniform plate.
+    def plate(self, areal_density: float, n: int = 400, *, spar_mass: float = 0.0) -> tuple[float, NDArray, NDArray]:
+        """Mass, CoM (left-wing frame, from the hinge) and inertia about the CoM of a thin uniform plate,
+        optionally with a spar.
 
         For presets whose wing inertia is not published: the wing is treated as
         a flat plate of this planform with the given areal density (kg/m^2).
+        ``spar_mass`` (kg, >= 0) adds a thin uniform rod on the span axis from the
+        root to the tip, a leading-edge spar when ``pitch_axis = 0``: real wings
+        carry much of their mass in the spar and veins near the hinge line, which
+        moves the centre of mass toward the pitch axis and lowers the pitch
+        inertia (the rod adds none about the span axis).
         """
         sigma = _positive("areal_density", areal_density)
+        ms = val.real_scalar("spar_mass", spar_mass)
+        if ms < 0:
+            raise ValueError(f"spar_mass must be >= 0, got {ms}")
         r, c, dr = self.elements(n)
         x0 = self.pitch_axis
         dm = sigma * c * dr
-        m = float(dm.sum())
         # Chordwise moments over x in [(x0 - 1) c, x0 c].
         x1 = c * (x0 - 0.5)
         x2 = c**2 * (x0**3 - (x0 - 1.0) ** 3) / 3.0
-        com = np.array([np.sum(dm * x1), np.sum(dm * r), 0.0]) / m
-        Ixx = np.sum(dm * r * r)
+        # The rod on the span axis (x = z = 0) over r in [r0, r0 + span]: first and second moments in r.
+        r0, L = self.root_offset, self.span
+        spar_r1, spar_r2 = ms * (r0 + L / 2), ms * (r0 * r0 + r0 * L + L * L / 3)
+        m = float(dm.sum()) + ms
+        com = np.array([np.sum(dm * x1), np.sum(dm * r) + spar_r1, 0.0]) / m
+        Ixx = np.sum(dm * r * r) + spar_r2
         Iyy = np.sum(dm * x2)
         Ixy = np.sum(dm * x1 * r)
         J = np.array([[Ixx, -Ixy, 0.0], [-Ixy, Iyy, 0.0], [0.0, 0.0, Ixx + Iyy]])

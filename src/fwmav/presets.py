@@ -542,7 +542,8 @@ def robobee() -> Preset:
                 "2013 wing's own chord and area were not verified",
             "wing mass 0.51 mg": "value used for the RoboBee wing in the robobee3d simulator (A. De, "
                 "flapopt/py/Wing2DOF.py; secondary, no primary source verified); wing inertia derived "
-                "as a uniform plate of the planform",
+                "as a uniform plate of the planform (an assumption; the passive pitch is sensitive to it, "
+                "docs/validation.md)",
             "body inertia diag(1.42, 1.34, 0.45) 1e-9 kg m^2": "RoboBee control models (secondary; "
                 "Fuller's simulator uses diag(1.5, 1.5, 0.5) 1e-9 'from science paper/solidworks')",
             "wings 7 mm above the CoM": "Fuller's RoboBee simulator (r_w = 7 mm from the wings to the "
