@@ -25,6 +25,8 @@ pytest.importorskip("numba")
 if _jit.backend() is None:  # FWMAV_JIT=0 or a broken numba: nothing compiled to compare
     pytest.skip(f"compiled path unavailable: {_jit.unavailable_reason()}", allow_module_level=True)
 
+import numba  # noqa: E402
+
 from fwmav import _compiled as C  # noqa: E402
 
 FLY = fw.presets.drosophila()
@@ -216,6 +218,85 @@ def test_mixed_mode_with_a_stack_of_angle_laws_equals_numpy():
     assert np.abs(a.joint_angles - b.joint_angles).max() <= 1e-12
 
 
+def test_torque_mode_with_joints_accelerations_equal_numpy(rng):
+    """Torque-driven with joint laws on all three angles (springs, dampers, smooth stops, batched, tilted axes),
+    coordinate torques and constant wing torques, with aerodynamics: the compiled field equals the NumPy path's
+    accelerations, and its record of the applied torques equals ``const + J^{-T} tau_alpha`` solved by NumPy's
+    ``linalg.solve``."""
+    from fwmav.joints import _tilt, angle_jacobian, hinge_rows, hinge_wing_torques, joint_state, wing_motion
+
+    pre = fw.presets.robobee()
+    N, beta = 30, 0.3
+    a = rng.uniform(-1.0, 1.0, (N, 2, 3))
+    d = rng.normal(size=(N, 2, 3)) * 300
+    law = fw.JointLaw(stiffness=rng.uniform(0.5, 2, N) * 1e-6, damping=rng.uniform(0, 1, N) * 1e-9,
+                      rest=rng.uniform(-0.3, 0.3, N), lower=-0.4, upper=0.5, stop_stiffness=1e-5, stop_damping=1e-8,
+                      stop_width=0.05)
+    hinge = fw.Hinge(stroke=law, deviation=law, pitch=law, stroke_plane_angle=beta)
+    Q, Om, _ = wing_motion(a, d, 0 * a, beta)
+    st = fw.State(fw.lie.exp_so3(rng.normal(size=(N, 3))), rng.normal(size=(N, 3)), Q,
+                  rng.normal(size=(N, 3)) * 0.5, rng.normal(size=(N, 3)) * 5, Om)
+    applied = rng.normal(size=(N, 2, 3)) * 1e-5
+    const = rng.normal(size=(N, 2, 3)) * 1e-6
+    tau = const + hinge_wing_torques(hinge, st.Q, st.Omega, beta, applied)
+    ref = fw.accelerations(pre.vehicle, st, tau, aero=pre.aero)
+
+    c = fw.dynamics.constants(pre.vehicle, fw.dynamics.wing_inertia(pre.vehicle, pre.aero))
+    P = C.pack_constants(c, (N,))
+    ap, elem = C.pack_aero(pre.aero, pre.vehicle)
+    jp = C.pack_joint_torques(_tilt(beta), hinge_rows(hinge), const, (N,))
+    R = np.asarray(st.R).reshape(N, 1, 9)
+    rot = np.ascontiguousarray(np.concatenate([R, np.asarray(st.Q).reshape(N, 2, 9)], axis=1))
+    vec = np.ascontiguousarray(np.concatenate([st.x, st.v, st.omega, np.asarray(st.Omega).reshape(N, 6)], axis=-1))
+    kin = np.zeros((N, 30))
+    kin[:, :6] = applied.reshape(N, 6)
+    rates, dy, wt = np.zeros((N, 3, 3)), np.zeros((N, vec.shape[1])), np.zeros((N, 6))
+    C.evaluate(C.MODE_JOINTS, P, jp, ap, elem, 9.81, rot, vec, kin, rates, dy, wt)
+    assert _rel(dy[:, 3:], ref) <= 1e-12
+    alpha, _ = joint_state(st.Q, st.Omega, beta)
+    np.testing.assert_allclose(alpha, a, rtol=0, atol=1e-12)  # (the inverse of wing_motion)
+    J = angle_jacobian(alpha)
+    by_solve = const + np.linalg.solve(np.swapaxes(J, -1, -2), applied[..., None])[..., 0]
+    assert _rel(wt, by_solve.reshape(N, 6)) <= 1e-12
+
+
+def test_torque_mode_with_joints_runs_compiled_and_equals_numpy():
+    """The CLI's torque mode (RoboBee: a sinusoidal stroke torque, the preset's hinge, aerodynamics): 1000
+    compiled steps equal the NumPy path's to 1e-10, also for a batch of three pitch stiffnesses; an adaptive run
+    with joint laws and constant torques compiles and takes the NumPy path's steps."""
+    from dataclasses import replace
+
+    from fwmav.cli import _stroke_actuator, _torque_mode_start
+    from fwmav.joints import wing_motion
+
+    pre = fw.presets.robobee()
+    T = 1.0 / pre.frequency
+    alpha0, amp = _torque_mode_start(pre)
+    Q0, Om0, _ = wing_motion(alpha0, 0 * alpha0, 0 * alpha0, pre.hinge.stroke_plane_angle)
+    s0 = pre.initial_state
+    st = fw.State(s0.R, s0.x, Q0, s0.v, s0.omega, Om0)
+    kw = dict(vehicle=pre.vehicle, state0=st, duration=5 * T, dt=T / 200, wing_torques=_stroke_actuator(pre, amp),
+              hinge=pre.hinge, aero=replace(pre.aero, rotational_damping=5.0))
+    a, b = both(**kw)
+    assert a.n_steps == 1000
+    assert_same(a, b, 1e-10)
+    assert np.ptp(a.wing_torques) > 0  # the actuator's torques were recorded
+    k = np.asarray(pre.hinge.pitch.stiffness) * np.array([0.5, 1.0, 2.0])
+    threads = numba.get_num_threads()
+    numba.set_num_threads(1)  # (the serial loop: the prange one is the same code, compiled again for little gain)
+    try:
+        a, b = both(**{**kw, "duration": T, "hinge": replace(pre.hinge, pitch=replace(pre.hinge.pitch, stiffness=k))})
+    finally:
+        numba.set_num_threads(threads)
+    assert a.batch_shape == (3,)
+    assert_same(a, b, 1e-10)
+    a, b = both(**{**kw, "duration": T / 4, "wing_torques": np.full((2, 3), 1e-6), "method": "rkmk45", "rtol": 1e-8,
+                   "atol": 1e-11})
+    assert a.path == "compiled" and (a.n_steps, a.n_rejected, a.nfev) == (b.n_steps, b.n_rejected, b.nfev)
+    xa, xb = np.asarray(a.states[-1].xi), np.asarray(b.states[-1].xi)
+    assert np.abs(xa - xb).max() <= 1e-7 * np.abs(xb).max()
+
+
 # --------------------------------------------------------------------------- trajectories
 
 
@@ -359,9 +440,9 @@ def test_runs_that_cannot_compile_say_why():
         "adaptive shape-driven": dict(common, kinematics=o.kinematics, aero=FLY.aero, method="rkmk45"),
         "t_eval and events": dict(vehicle=FLY.vehicle, state0=o.state, duration=1e-4, dt=1.0, method="rkmk45",
                                   t_eval=[0.0, 5e-5]),
-        "joint laws (hinge) of a torque-driven run": dict(vehicle=BEE.vehicle, state0=BEE.initial_state,
-                                                          duration=2e-5, dt=1e-5, wing_torques=np.zeros((2, 3)),
-                                                          hinge=BEE.hinge),
+        "evaluates the JointTorques laws": dict(vehicle=BEE.vehicle, state0=BEE.initial_state, duration=2e-5,
+                                                dt=1e-5, wing_torques=fw.JointTorques(stroke=1e-6), hinge=BEE.hinge,
+                                                method="rkmk45"),
         "adaptive mixed-mode": dict(vehicle=BEE.vehicle, state0=BEE.initial_state, duration=2e-5, dt=1e-5,
                                     kinematics=BEE.kinematics, passive=("pitch",), hinge=BEE.hinge, method="rkmk45"),
     }

@@ -92,6 +92,67 @@ def test_passive_names_are_checked():
         Hinge(right=3)
 
 
+def test_joint_torques_are_the_dual_of_the_angle_rates(rng):
+    """``J^{-T} tau_alpha`` (the kernel's cofactor solve) equals NumPy's ``linalg.solve`` on J^T, its power on
+    ``Omega`` is ``tau_alpha . alpha_dot``, and the hinge's torques are its laws' torques mapped the same way,
+    read on the branch nearest each law's rest angle (a pitch near pi with its rest at pi/2, not near -pi)."""
+    from fwmav.joints import hinge_wing_torques, joint_state
+
+    beta = 0.4
+    a = _random_angles(rng, (20,))
+    a[:5, :, 2] = rng.uniform(2.9, 3.6, (5, 2))  # across the wrap at pi
+    d = rng.normal(size=a.shape) * 50
+    Q, Om, _ = wing_motion(a, d, 0 * a, beta)
+    tau_alpha = rng.normal(size=a.shape)
+    jt = fw.JointTorques(stroke=fw.kinematics.Sinusoid(1.0, 10.0, phase=0.3), deviation=-2.0,
+                         pitch=fw.kinematics.Fourier(10.0, cos=(0.0, 0.5), sin=(0.2,)), stroke_plane_angle=beta)
+    t = 0.013
+    ct = jt.coordinate_torques(t)
+    assert ct.shape == (2, 3) and ct[0, 0] == pytest.approx(np.sin(2 * np.pi * 10 * t + 0.3)) and ct[1, 1] == -2.0
+    st = fw.State(np.eye(3), np.zeros(3), Q, np.zeros(3), np.zeros(3), Om)
+    J = angle_jacobian(a)
+    JT = np.swapaxes(J, -1, -2)
+    np.testing.assert_allclose(jt(t, st), np.linalg.solve(JT, np.broadcast_to(ct, a.shape)[..., None])[..., 0],
+                               rtol=1e-12, atol=1e-13)
+    tw = hinge_wing_torques(None, Q, Om, beta, tau_alpha)
+    np.testing.assert_allclose(np.sum(tw * Om, axis=-1), np.sum(tau_alpha * d, axis=-1), rtol=1e-10, atol=1e-10)
+    law = JointLaw(stiffness=2.0, damping=0.3, rest=np.pi / 2, lower=0.5, upper=3.3, stop_stiffness=40.0)
+    h = Hinge(stroke=JointLaw(stiffness=1.0, rest=0.2), deviation=JointLaw(damping=0.1), pitch=law,
+              stroke_plane_angle=beta)
+    alpha, rate = joint_state(Q, Om, beta, near=fw.joints.rest_angles(h))
+    np.testing.assert_allclose(alpha, a, atol=1e-12)
+    np.testing.assert_allclose(rate, d, rtol=1e-9, atol=1e-9)
+    expect = np.linalg.solve(JT, h.torques(a, d)[..., None])[..., 0]
+    np.testing.assert_allclose(hinge_wing_torques(h, Q, Om, beta), expect, rtol=1e-10, atol=1e-12)
+
+
+def test_joint_torques_drive_mirror_symmetric_flight_and_are_checked():
+    """Equal coordinate torques on both wings (the default mirror) from a mirror-symmetric start keep the motion
+    mirror-symmetric (``Q_R = S Q_L S``, ``Omega_R = -S Omega_L``, no roll, yaw or sideslip); bad input is
+    refused."""
+    pre = fw.presets.robobee()
+    T = 1 / pre.frequency
+    a0 = np.array([[0.3, 0.0, 1.2]] * 2)
+    Q0, Om0, _ = wing_motion(a0, 0 * a0, 0 * a0)
+    st = fw.State(np.eye(3), np.zeros(3), Q0, np.zeros(3), np.zeros(3), Om0)
+    jt = fw.JointTorques(stroke=fw.kinematics.Sinusoid(2e-5, pre.frequency, phase=np.pi / 2), pitch=1e-7)
+    tr = fw.simulate(pre.vehicle, st, T, T / 100, wing_torques=jt, hinge=pre.hinge, aero=pre.aero)
+    S = np.diag([1.0, -1.0, 1.0])
+    Q, Om = np.asarray(tr.states.Q), np.asarray(tr.states.Omega)
+    np.testing.assert_allclose(Q[:, 1], S @ Q[:, 0] @ S, atol=1e-12)
+    np.testing.assert_allclose(Om[:, 1], -Om[:, 0] @ S, atol=1e-9 * np.abs(Om).max())
+    assert np.abs(np.asarray(tr.states.v)[:, 1]).max() < 1e-12
+    assert np.abs(np.asarray(tr.states.omega)[:, [0, 2]]).max() < 1e-9
+    assert np.ptp(fw.joints.joint_state(Q, Om)[0][:, 0, 0]) > 0.5  # the stroke torque moved the wing
+    with pytest.raises(ValueError, match="stroke_plane_angle"):
+        fw.simulate(pre.vehicle, st, T, T / 100, wing_torques=fw.JointTorques(stroke_plane_angle=0.1),
+                    hinge=pre.hinge)
+    with pytest.raises(TypeError, match="pitch must be a number or an angle function"):
+        fw.JointTorques(pitch="stiff")
+    with pytest.raises(TypeError, match="right must be a JointTorques"):
+        fw.JointTorques(right=Hinge())
+
+
 class TestMixedModeAgainstPinocchio:
     """Acceptance 1 of the compliant-hinge issue: a free-flyer torso with, per wing, three revolute joints
     (z, x, y at the hinge, with the stroke-plane tilt); the prescribed angles' accelerations given, the

@@ -18,7 +18,7 @@ from .dynamics import (
     potential_energy,
     shape_driven_accelerations,
 )
-from .joints import Hinge, JointLaw, mixed_accelerations
+from .joints import Hinge, JointLaw, JointTorques, mixed_accelerations
 from .planform import Planform
 from .simulation import SimulationError, Trajectory, simulate
 from .state import State
@@ -34,6 +34,7 @@ __all__ = [
     "Planform",
     "Hinge",
     "JointLaw",
+    "JointTorques",
     "mixed_accelerations",
     "joints",
     "mass_matrix",

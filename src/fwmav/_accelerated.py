@@ -12,7 +12,7 @@ chunks:
   in Python at each wingbeat boundary, between chunks. Results equal the NumPy
   path's to rounding.
 * **Adaptive** (:func:`run_adaptive`): torque-driven runs with constant
-  torques, step control compiled.
+  torques (and joint laws), step control compiled.
 
 Anything that fails inside a chunk (a non-finite state, a kinematics callable
 raising) hands the run back to the NumPy loop at the start of the failing
@@ -46,17 +46,17 @@ def plan(prob: Any, adaptive: bool, t_eval: Any = None, events: Any = None) -> t
     reason = _jit.unavailable_reason()
     if reason is not None:
         return None, reason
-    if callable(prob.torques):
+    if callable(prob.torques) and prob.coordinate_torques is None:
         return None, "wing_torques is a user callable (t, state)"
     mixed = getattr(prob, "mixed", False)
-    if getattr(prob, "hinge", None) is not None and not mixed:
-        return None, "joint laws (hinge) of a torque-driven run take the NumPy path"
     why = compilable_aero(prob.aero)
     if why is not None:
         return None, why
     if adaptive and (prob.shape_mode or mixed):
         return None, (f"an adaptive {'mixed-mode' if mixed else 'shape-driven'} run evaluates the wing motion at "
                       "stage times not known ahead")
+    if adaptive and prob.coordinate_torques is not None:
+        return None, "an adaptive run evaluates the JointTorques laws at stage times not known ahead"
     if t_eval is not None or events:
         return None, "t_eval and events use the dense output of the NumPy solver"
     be = _jit.backend()
@@ -93,11 +93,18 @@ class _Packed:
         self.P = be.pack_constants(prob.consts, prob.batch)
         if prob.mode == "mixed":  # the joint row takes the torques' place
             self.tau = be.pack_joints(prob.free_flags, prob.P, prob.hinge_params, prob.batch)
+        elif prob.joints:  # the joint row, then the constant torques
+            from .joints import _tilt, hinge_rows
+
+            const = None if prob.torques is None or callable(prob.torques) else np.broadcast_to(
+                np.asarray(prob.torques, dtype=float), prob.batch + (2, 3))
+            self.tau = be.pack_joint_torques(_tilt(prob.beta), hinge_rows(prob.hinge), const, prob.batch)
         else:
             tau = np.zeros((1, 6)) if prob.torques is None else np.broadcast_to(
                 np.asarray(prob.torques, dtype=float), prob.batch + (2, 3)).reshape(-1, 6)
             self.tau = np.array(tau, dtype=float, order="C")  # (writable copies: one compiled signature)
-        self.mode = {"torque": be.MODE_TORQUE, "shape": be.MODE_SHAPE, "mixed": be.MODE_MIXED}[prob.mode]
+        self.mode = be.MODE_JOINTS if prob.joints else {"torque": be.MODE_TORQUE, "shape": be.MODE_SHAPE,
+                                                        "mixed": be.MODE_MIXED}[prob.mode]
         self.ap, self.elem = be.pack_aero(prob.aero, prob.vehicle)
         self.A, self.b, self.c, self.e, self.cg = be.pack_tableau(tab)
 
@@ -173,6 +180,21 @@ def _tabulate_angles(prob: Any, times: NDArray) -> NDArray:
     return out
 
 
+def _tabulate_torques(prob: Any, times: NDArray) -> NDArray:
+    """Torque-driven with joints: the coordinate torques at ``times`` as rows ``(m, 1, 30)`` (the first 6; zero
+    without a :class:`fwmav.joints.JointTorques`)."""
+    from .simulation import CallableError, _user
+
+    out = np.zeros((times.shape[0], 1, 30))
+    ct = prob.coordinate_torques
+    if ct is not None:
+        tau = np.asarray(_user("wing_torques", ct.coordinate_torques, times), dtype=float)
+        if not np.isfinite(tau).all():
+            raise CallableError("wing_torques", "returned non-finite coordinate torques")
+        out[:, 0, :6] = tau.reshape(-1, 6)
+    return out
+
+
 # --------------------------------------------------------------------------- fixed step
 
 
@@ -198,7 +220,7 @@ def run_fixed(be: Any, prob: Any, tab: Any, rots: NDArray, y: NDArray, dt: float
         return min(k * dt, duration)
 
     per_save = B * (k_rot * 9 + n_vec + 6) * 8
-    tabulated = prob.mode != "torque"
+    tabulated = prob.mode != "torque" or prob.coordinate_torques is not None
     per_step_table = (s + 1) * 30 * 8 * (B if tabulated else 0)
     chunk = max(1, min(CHUNK_STEPS, CHUNK_VEHICLE_STEPS // B,
                        CHUNK_BYTES // max(1, per_save // save_every + per_step_table)))
@@ -225,7 +247,8 @@ def run_fixed(be: Any, prob: Any, tab: Any, rots: NDArray, y: NDArray, dt: float
             all_t = np.concatenate([stage_t.ravel(), times[1:]])
             uniq, inv = np.unique(all_t, return_inverse=True)
             try:
-                table = _tabulate(prob, uniq) if prob.shape_mode else _tabulate_angles(prob, uniq)
+                table = _tabulate(prob, uniq) if prob.shape_mode else _tabulate_angles(prob, uniq) if \
+                    prob.mode == "mixed" else _tabulate_torques(prob, uniq)
             except CallableError:
                 break
             rows = np.ascontiguousarray(inv[:n * s].reshape(n, s))
@@ -288,6 +311,8 @@ def _save(prob: Any, saved: Any, t: NDArray, out_rot: NDArray, out_vec: NDArray,
         extra = (tau, rows[..., :18].reshape((m,) + kb + (2, 3, 3)), rows[..., 18:24].reshape((m,) + kb + (2, 3)))
     elif prob.mode == "mixed":
         extra = prob.records(table[end_rows], v, out_wt)
+    elif prob.coordinate_torques is not None:  # the applied torques, recorded by the loop
+        extra = out_wt.reshape((t.shape[0],) + prob.batch + (2, 3))
     saved.add(t.tolist(), r, v, extra)
 
 

@@ -165,6 +165,16 @@ def pack_joints(free: Any, P: tuple, hinge_params: list, batch: tuple[int, ...])
     return np.array(np.broadcast_to(full, batch + (N_JOINT,)).reshape(-1, N_JOINT), order="C")
 
 
+def pack_joint_torques(P: tuple, hinge_params: list, torques: Any, batch: tuple[int, ...]) -> np.ndarray:
+    """The joint row of a torque-driven run with joints ``(1 or B, N_JOINT + 6)``: :func:`pack_joints` without
+    passive angles, then the constant wing torques (``None``: zero)."""
+    rows = pack_joints((0.0, 0.0, 0.0), P, hinge_params, batch)
+    tau = np.zeros((1, 6)) if torques is None else np.asarray(torques, dtype=float).reshape(-1, 6)
+    n = max(rows.shape[0], tau.shape[0])
+    return np.ascontiguousarray(np.concatenate([np.broadcast_to(rows, (n, N_JOINT)), np.broadcast_to(tau, (n, 6))],
+                                               axis=1))
+
+
 def pack_tableau(tab: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, bool]:
     """``a, b, c, b_error`` (zeros if none) and whether the family is Crouch-Grossman."""
     e = np.zeros_like(tab.b) if tab.b_error is None else tab.b_error
@@ -291,9 +301,10 @@ def _quasi_steady(ap: Any, elem: Any, c: dyn.Constants, R: tuple, QL: tuple, QR:
 #: The mode of a run, passed to the loops as a marker whose *type* (not value) tells the mode: numba compiles one
 #: specialization per type, and each holds only its own vector field (``_field``). (A literal value would do the
 #: same through ``numba.literally``, but a call from Python then retypes the entry point: ~4 ms per call.)
-MODE_TORQUE, MODE_SHAPE, MODE_MIXED = np.int8(0), np.int16(1), np.int32(2)
+MODE_TORQUE, MODE_SHAPE, MODE_MIXED, MODE_JOINTS = np.int8(0), np.int16(1), np.int32(2), np.int64(3)
 #: Mixed mode's joint row (in place of the torques): passive flags (3), the stroke-plane tilt ``P`` (9) and the
-#: joint laws (48, :func:`fwmav.joints.hinge_rows`).
+#: joint laws (48, :func:`fwmav.joints.hinge_rows`). Torque-driven runs with joints append the constant wing
+#: torques (6) to it.
 N_JOINT = 60
 
 
@@ -307,10 +318,10 @@ def _wing_forces(c: dyn.Constants, ap: Any, elem: Any, R: tuple, QL: tuple, QR: 
 
 
 @register_jitable(**OPTIONS)
-def _field_torque(mode: int, c: dyn.Constants, tau: Any, ap: Any, elem: Any, g: float, rot: Any, vec: Any,
-                  kin: Any, rates: Any, dy: Any, wt: Any) -> None:
-    """Torque-driven: rotations ``R, Q_L, Q_R``, vectors ``x, v, omega, Omega_L, Omega_R``; ``tau``: the joint
-    torques (6)."""
+def _torque_field(c: dyn.Constants, ap: Any, elem: Any, g: float, rot: Any, vec: Any, tau: tuple, rates: Any,
+                  dy: Any) -> None:
+    """The torque-driven vector field with the wing-frame joint torques ``tau`` (6): rotations ``R, Q_L, Q_R``,
+    vectors ``x, v, omega, Omega_L, Omega_R``."""
     R, QL, QR = _c9(rot[0], 0), _c9(rot[1], 0), _c9(rot[2], 0)
     v, omega, OmL, OmR = _c3(vec, 3), _c3(vec, 6), _c3(vec, 9), _c3(vec, 12)
     f0, fa = _wing_forces(c, ap, elem, R, QL, QR, v, omega, OmL, OmR)
@@ -322,6 +333,33 @@ def _field_torque(mode: int, c: dyn.Constants, tau: Any, ap: Any, elem: Any, g: 
     _put3(rates[0], 0, omega)
     _put3(rates[1], 0, OmL)
     _put3(rates[2], 0, OmR)
+
+
+@register_jitable(**OPTIONS)
+def _field_torque(mode: int, c: dyn.Constants, tau: Any, ap: Any, elem: Any, g: float, rot: Any, vec: Any,
+                  kin: Any, rates: Any, dy: Any, wt: Any) -> None:
+    """Torque-driven: ``tau`` the constant joint torques (6)."""
+    _torque_field(c, ap, elem, g, rot, vec, (tau[0], tau[1], tau[2], tau[3], tau[4], tau[5]), rates, dy)
+
+
+@register_jitable(**OPTIONS)
+def _field_joints(mode: int, c: dyn.Constants, tau: Any, ap: Any, elem: Any, g: float, rot: Any, vec: Any,
+                  kin: Any, rates: Any, dy: Any, wt: Any) -> None:
+    """Torque-driven with joint laws and coordinate torques (:func:`fwmav.joints.joint_wing_torques`): ``tau``
+    the joint row (:data:`N_JOINT`, its passive flags unused) and then the constant wing torques (6); ``kin``
+    the coordinate torques (6) at this time; ``wt`` receives the applied wing torques (constant and
+    coordinate, without the joint laws')."""
+    QL, QR = _c9(rot[1], 0), _c9(rot[2], 0)
+    OmL, OmR = _c3(vec, 9), _c3(vec, 12)
+    hp = tau[12:N_JOINT]
+    near = (hp[2], hp[10], hp[18], hp[26], hp[34], hp[42])  # the laws' rest angles
+    a, d, JL, JR = jt.joint_state_rows(QL, QR, OmL, OmR, _c9(tau, 3), near)
+    tj, ta = jt.joint_wing_torques(a, d, JL, JR, hp, (kin[0], kin[1], kin[2], kin[3], kin[4], kin[5]))
+    o = N_JOINT
+    _torque_field(c, ap, elem, g, rot, vec, (tau[o] + tj[0], tau[o + 1] + tj[1], tau[o + 2] + tj[2],
+                                             tau[o + 3] + tj[3], tau[o + 4] + tj[4], tau[o + 5] + tj[5]), rates, dy)
+    for j in range(6):
+        wt[j] = tau[o + j] + ta[j]
 
 
 @register_jitable(**OPTIONS)
@@ -391,7 +429,7 @@ def _field(mode: int, c: Any, tau: Any, ap: Any, elem: Any, g: float, rot: Any, 
 
 
 #: The vector field of each mode, by the bit width of its marker's type.
-_FIELDS = {8: _field_torque, 16: _field_shape, 32: _field_mixed}
+_FIELDS = {8: _field_torque, 16: _field_shape, 32: _field_mixed, 64: _field_joints}
 
 
 @overload(_field, jit_options=OPTIONS)
@@ -638,7 +676,7 @@ def adaptive_steps(mode: int, cg: bool, P: Any, tau: Any, ap: Any, elem: Any, g:
 
     ``control``: ``[t, t_bound, h, max_step, rtol, atol, nfev, n_accepted, n_rejected, status, started,
     rows written]``, updated in place (``h <= 0`` with ``started = 0``: pick the first step). ``mode`` must be
-    :data:`MODE_TORQUE` and ``cg`` False (arguments, so that the stage function is the fixed-step loops').
+    :data:`MODE_TORQUE` or :data:`MODE_JOINTS` (no coordinate torques: ``kin`` is zero) and ``cg`` False (arguments, so that the stage function is the fixed-step loops').
     ``K0``, ``L0``: the first-stage evaluation at the current point (FSAL), kept between calls. Runs until
     ``t_bound``, a full output buffer (``out_t``) or a failure (``status``: 1 non-finite error estimate,
     2 step-size underflow, 3 non-finite

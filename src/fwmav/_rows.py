@@ -67,6 +67,52 @@ def _sin_cos_float(x: float) -> tuple[float, float]:
 compiled_as(sin_cos, _sin_cos_float)
 
 
+def asin(x: Any) -> Any:
+    """``arcsin`` of a float or a batch array, the argument clipped to ``[-1, 1]`` (rounding of a rotation's
+    entries)."""
+    if isinstance(x, float):
+        return math.asin(min(1.0, max(-1.0, x)))
+    return np.arcsin(np.clip(x, -1.0, 1.0))
+
+
+@kernel
+def _asin_float(x: float) -> float:
+    return math.asin(min(1.0, max(-1.0, x)))
+
+
+compiled_as(asin, _asin_float)
+
+
+def atan2(y: Any, x: Any) -> Any:
+    """``atan2(y, x)`` of floats or batch arrays, in ``[-pi, pi]``."""
+    if isinstance(y, float) and isinstance(x, float):
+        return math.atan2(y, x)
+    return np.arctan2(y, x)
+
+
+@kernel
+def _atan2_float(y: float, x: float) -> float:
+    return math.atan2(y, x)
+
+
+compiled_as(atan2, _atan2_float)
+
+
+def wrap(x: Any) -> Any:
+    """``x`` moved by a multiple of ``2 pi`` into ``[-pi, pi)``."""
+    if isinstance(x, float):
+        return x - 2.0 * math.pi * math.floor((x + math.pi) / (2.0 * math.pi))
+    return x - 2.0 * np.pi * np.floor((x + np.pi) / (2.0 * np.pi))
+
+
+@kernel
+def _wrap_float(x: float) -> float:
+    return x - 2.0 * math.pi * math.floor((x + math.pi) / (2.0 * math.pi))
+
+
+compiled_as(wrap, _wrap_float)
+
+
 @kernel
 def mv(M: Mat, x: Vec) -> Vec:
     """``M x``."""
@@ -188,6 +234,23 @@ def solve_block(A: Mat, B: Mat, C: Mat, r1: Vec, r2: Vec) -> tuple[Vec, Vec]:
     y1 = mv(Ai, r1)
     b = mv(sym_inv((s00, s01, s02, s01, s11, s12, s02, s12, s22)), sub(r2, mtv(B, y1)))
     return sub(y1, mv(X, b)), b
+
+
+@kernel
+def solve_columns(j1: Vec, j2: Vec, j3: Vec, x: Vec) -> tuple[Vec, Any]:
+    """``(J^{-1} x, det J)`` for ``J = [j1 j2 j3]`` (columns), by the rows of the inverse
+    ``(j2 x j3, j3 x j1, j1 x j2) / det``."""
+    r1, r2, r3 = cross(j2, j3), cross(j3, j1), cross(j1, j2)
+    det = dot(j1, r1)
+    return (dot(r1, x) / det, dot(r2, x) / det, dot(r3, x) / det), det
+
+
+@kernel
+def solve_columns_transposed(j1: Vec, j2: Vec, j3: Vec, t: Vec) -> Vec:
+    """``J^{-T} t = (t_1 j2 x j3 + t_2 j3 x j1 + t_3 j1 x j2) / det`` for ``J = [j1 j2 j3]`` (columns)."""
+    r1, r2, r3 = cross(j2, j3), cross(j3, j1), cross(j1, j2)
+    det = dot(j1, r1)
+    return scale(1.0 / det, add(add(scale(t[0], r1), scale(t[1], r2)), scale(t[2], r3)))
 
 
 @kernel

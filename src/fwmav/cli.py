@@ -11,6 +11,7 @@ import numpy as np
 
 from . import _jit, presets
 from .integrators import TABLEAUS
+from .joints import JointTorques
 from .report import motion, pitch_response, summarize
 from .simulation import SimulationError, Trajectory, simulate
 from .state import State
@@ -43,21 +44,13 @@ def energy_balance(traj: Trajectory) -> tuple[float, float]:
     return float(E[-1] - E[0]), work
 
 
-def _stroke_actuator(preset: presets.Preset, amplitude: float):
+def _stroke_actuator(preset: presets.Preset, amplitude: float) -> JointTorques:
     """A sinusoidal torque on each wing's stroke angle, ``amplitude cos(2 pi f t)`` (a generalized force on
-    the stroke coordinate, as a wing-frame joint torque ``J^{-T} (tau, 0, 0)``)."""
-    from .joints import angle_jacobian, joint_state
+    the stroke coordinate: the wing-frame joint torque ``J^{-T} (tau, 0, 0)``)."""
+    from .kinematics import Sinusoid
 
-    f = preset.frequency
-    beta = preset.hinge.stroke_plane_angle
-
-    def torque(t: float, state: State) -> np.ndarray:
-        alpha, _ = joint_state(state.Q, state.Omega, beta)
-        tau = np.zeros(np.shape(alpha))
-        tau[..., 0] = amplitude * np.cos(2 * np.pi * f * t)
-        return np.linalg.solve(np.swapaxes(angle_jacobian(alpha), -1, -2), tau[..., None])[..., 0]
-
-    return torque
+    return JointTorques(stroke=Sinusoid(amplitude, preset.frequency, phase=np.pi / 2),
+                        stroke_plane_angle=preset.hinge.stroke_plane_angle)
 
 
 def _torque_mode_start(preset: presets.Preset) -> tuple[np.ndarray, float]:

@@ -45,13 +45,14 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import _rows as R_
 from . import _validation as val
+from . import kinematics as kn
 from ._jit import compiled_as, kernel
 from .dynamics import _stack, mixed_driven
-from .kinematics import _rot, angle_motion
+from .kinematics import _rot, angle_motion, wing_frames
 from .vehicle import MIRROR
 
-__all__ = ["JointLaw", "Hinge", "ANGLES", "wing_motion", "angle_jacobian", "joint_state", "hinge_wing_torques",
-           "mixed_accelerations", "passive_mask"]
+__all__ = ["JointLaw", "Hinge", "JointTorques", "ANGLES", "wing_motion", "angle_jacobian", "joint_state",
+           "hinge_wing_torques", "mixed_accelerations", "passive_mask"]
 
 #: The wing angles, in the order of the last axis of ``alpha (..., 2, 3)``.
 ANGLES = ("stroke", "deviation", "pitch")
@@ -82,7 +83,6 @@ def angle_jacobian(alpha: ArrayLike) -> NDArray:
     For the left wing ``J = [-R_y(psi) R_x(-theta) e_z, R_y(psi) e_x, -e_y]`` (the axes of
     :func:`fwmav.kinematics.angle_frame`), for the right wing ``J_R = -S J(alpha_R)``.
     """
-    from .kinematics import wing_frames
 
     alpha = np.asarray(alpha, dtype=float)
     a = tuple(alpha[..., w, k] for w in range(2) for k in range(3))
@@ -294,6 +294,58 @@ class Hinge:
         return sum(law.energy(a[..., w, k]) for w, side in enumerate((L, R)) for k, law in enumerate(side))
 
 
+@dataclass(frozen=True, eq=False)
+class JointTorques:
+    """Applied torques on the wing angles (actuators), each a law of time: the generalized force (N m) on
+    stroke, deviation and pitch, ``wing_torques=JointTorques(...)`` in a torque-driven run.
+
+    The laws are those of :mod:`fwmav.kinematics` read as torques instead of angles (their value only:
+    :class:`~fwmav.kinematics.Sinusoid`, :class:`~fwmav.kinematics.Fourier`, :class:`~fwmav.kinematics.Constant`,
+    ...) or numbers. The right wing gets the same coordinate torques on its mirrored angles unless ``right``
+    is given, so equal laws drive mirror-symmetric motion. As a ``wing_torques`` callable it returns the
+    wing-frame joint torques ``tau_w = J^{-T} tau_alpha`` at the state's wing angles; built-in laws run on
+    the compiled path (tabulated at the stage times), combined with a ``hinge`` in one kernel call.
+
+    Parameters
+    ----------
+    stroke, deviation, pitch : float or angle law
+        The left wing's coordinate torques (N m; a law's "angle" is read as N m).
+    right : JointTorques, optional
+        The right wing's (its angles in the mirrored convention); default: the same laws.
+    stroke_plane_angle : float, default 0
+        The tilt ``beta`` of the joint axes; with a ``hinge`` it must equal the hinge's.
+    """
+
+    stroke: Any = 0.0
+    deviation: Any = 0.0
+    pitch: Any = 0.0
+    right: JointTorques | None = None
+    stroke_plane_angle: float = 0.0
+
+    def __post_init__(self) -> None:
+        from .kinematics import _as_angle
+
+        object.__setattr__(self, "stroke_plane_angle", val.real_scalar("stroke_plane_angle",
+                                                                       self.stroke_plane_angle))
+        for k in ANGLES:
+            object.__setattr__(self, k, _as_angle(k, getattr(self, k)))
+        if self.right is not None and (not isinstance(self.right, JointTorques) or self.right.right is not None):
+            raise TypeError("right must be a JointTorques without a right of its own")
+
+    def coordinate_torques(self, t: ArrayLike) -> NDArray:
+        """The coordinate torques ``(*t.shape, 2, 3)`` (N m) at times ``t``, left wing first."""
+        t = np.asarray(t, dtype=float)
+        other = self if self.right is None else self.right
+        cols = [[np.broadcast_to(getattr(side, k).derivatives(t)[0], t.shape) for k in ANGLES]
+                for side in (self, other)]
+        return np.stack([np.stack(c, axis=-1) for c in cols], axis=-2)
+
+    def __call__(self, t: float, state: Any) -> NDArray:
+        """The wing-frame joint torques ``(..., 2, 3)`` at time ``t`` and the state's wing angles."""
+        return hinge_wing_torques(None, state.Q, state.Omega, self.stroke_plane_angle,
+                                  applied=self.coordinate_torques(t))
+
+
 def index_hinge(hinge: Hinge, batch: tuple[int, ...], index: tuple) -> Hinge:
     """The laws of the vehicles at ``index`` of a run with batch shape ``batch`` (unbatched laws as they are)."""
     if hinge.batch_shape == ():
@@ -447,7 +499,6 @@ def mixed_accelerations(vehicle: Any, state: Any, alpha: ArrayLike, alpha_dot: A
         external_forces,
         wing_inertia,
     )
-    from .kinematics import wing_frames
 
     vehicle, state = _check_vehicle(vehicle), _check_state(state)
     g = _gravity(gravity)
@@ -468,6 +519,62 @@ def mixed_accelerations(vehicle: Any, state: Any, alpha: ArrayLike, alpha_dot: A
     return _stack(a0, (6,)), _stack(acc, (2, 3)), _stack(act, (2, 3))
 
 
+@kernel
+def joint_state_rows(QL: tuple, QR: tuple, OmL: tuple, OmR: tuple, P: tuple, near: Any) -> tuple:
+    """The six wing angles and rates (left wing first) and both angle Jacobians' columns from the wings'
+    rotations and angular velocities (components) and the stroke-plane tilt ``P``: the inverse of
+    :func:`fwmav.kinematics.wing_frames`. Each angle is read on the branch ``[near - pi, near + pi)`` of its
+    entry of ``near`` (6: a joint law's rest angle, so that a spring's torque does not jump where the angle
+    wraps), the rates by ``alpha_dot = J^{-1} Omega`` (singular at deviation +-90 deg).
+
+    Returns ``(a, d, JL, JR)``.
+    """
+    aL, aR = kn.wing_angle_rows(QL, QR, P)
+    raw = (aL[0], aL[1], aL[2], aR[0], aR[1], aR[2])
+    a = [near[i] + R_.wrap(raw[i] - near[i]) for i in range(6)]
+    zero = (0.0, 0.0, 0.0)
+    JL, JR = kn.wing_frames((a[0], a[1], a[2]), zero, (a[3], a[4], a[5]), zero, P)[4:6]
+    dL = R_.solve_columns(JL[0], JL[1], JL[2], OmL)[0]
+    dR = R_.solve_columns(JR[0], JR[1], JR[2], OmR)[0]
+    return a, [dL[0], dL[1], dL[2], dR[0], dR[1], dR[2]], JL, JR
+
+
+@kernel
+def joint_wing_torques(a: Any, d: Any, JL: tuple, JR: tuple, hp: Any, applied: Any) -> tuple[tuple, tuple]:
+    """Wing-frame joint torques (the dual of ``Omega``, 6 components) of the joint laws ``hp`` (48,
+    :func:`hinge_rows`) and of the coordinate torques ``applied`` (6) at the angles ``a`` and rates ``d``
+    (:func:`joint_state_rows`): ``tau_w = J^{-T} (tau_law + tau_applied)``, the coordinate torques' power
+    ``tau . alpha_dot`` being ``tau_w . Omega``. Returns ``(all, applied only)``."""
+    out = []
+    only = []
+    for w in range(2):
+        J = JL if w == 0 else JR
+        law = []
+        app = []
+        for k in range(3):
+            i = 3 * w + k
+            o = 8 * i
+            law.append(joint_torque(hp[o], hp[o + 1], hp[o + 2], hp[o + 3], hp[o + 4], hp[o + 5], hp[o + 6],
+                                    hp[o + 7], a[i], d[i]) + applied[i])
+            app.append(applied[i])
+        out.append(R_.solve_columns_transposed(J[0], J[1], J[2], (law[0], law[1], law[2])))
+        only.append(R_.solve_columns_transposed(J[0], J[1], J[2], (app[0], app[1], app[2])))
+    return out[0] + out[1], only[0] + only[1]
+
+
+def _wing_rows(Q: ArrayLike, Omega: ArrayLike) -> tuple[tuple, tuple, tuple, tuple]:
+    """``Q_L, Q_R`` (9 each) and ``Omega_L, Omega_R`` (3 each) of arrays ``(..., 2, 3, 3)``, ``(..., 2, 3)`` as
+    components."""
+    Q, Om = np.asarray(Q, dtype=float), np.asarray(Omega, dtype=float)
+    QL, QR = (tuple(Q[..., w, i // 3, i % 3] for i in range(9)) for w in range(2))
+    OmL, OmR = (tuple(Om[..., w, i] for i in range(3)) for w in range(2))
+    return QL, QR, OmL, OmR
+
+
+def _tilt(stroke_plane_angle: float) -> tuple:
+    return tuple(float(x) for x in _rot(1, np.asarray(stroke_plane_angle, dtype=float)).ravel())
+
+
 def joint_state(Q: ArrayLike, Omega: ArrayLike, stroke_plane_angle: float = 0.0,
                 near: ArrayLike | None = None) -> tuple[NDArray, NDArray]:
     """Wing angles and their rates ``(..., 2, 3)`` from wing rotations and angular velocities (the inverse of
@@ -476,9 +583,18 @@ def joint_state(Q: ArrayLike, Omega: ArrayLike, stroke_plane_angle: float = 0.0,
     Stroke and pitch are read in ``(-pi, pi]``, or, with ``near (..., 2, 3)``, on the branch within pi of
     ``near`` (a joint law's rest angles: so that a spring's torque does not jump where the angle wraps).
     """
-    alpha = wing_angles_near(Q, stroke_plane_angle, near)
-    rate = np.linalg.solve(angle_jacobian(alpha), np.asarray(Omega, dtype=float)[..., None])[..., 0]
-    return alpha, rate
+    QL, QR, OmL, OmR = _wing_rows(Q, Omega)
+    if near is None:
+        alpha = wing_angles_near(Q, stroke_plane_angle)
+        zero = (0.0, 0.0, 0.0)
+        a = tuple(alpha[..., w, k] for w in range(2) for k in range(3))
+        JL, JR = wing_frames(a[:3], zero, a[3:], zero, _IDENTITY)[4:6]
+        d = (*R_.solve_columns(*JL, OmL)[0], *R_.solve_columns(*JR, OmR)[0])
+        return alpha, _stack(d, (2, 3))
+    ref = np.asarray(near, dtype=float)
+    a, d, _, _ = joint_state_rows(QL, QR, OmL, OmR, _tilt(stroke_plane_angle),
+                                  tuple(ref[..., w, k] for w in range(2) for k in range(3)))
+    return _stack(a, (2, 3)), _stack(d, (2, 3))
 
 
 def rest_angles(hinge: Hinge) -> NDArray:
@@ -488,9 +604,23 @@ def rest_angles(hinge: Hinge) -> NDArray:
                      for side in (L, R)], axis=-2)
 
 
-def hinge_wing_torques(hinge: Hinge, Q: ArrayLike, Omega: ArrayLike, stroke_plane_angle: float = 0.0) -> NDArray:
-    """The hinge's torques as wing-frame joint torques ``(..., 2, 3)`` (the dual of ``Omega``):
-    ``tau_w = J^{-T} tau_alpha`` at the wing angles and rates of ``Q``, ``Omega``."""
-    alpha, rate = joint_state(Q, Omega, stroke_plane_angle, near=rest_angles(hinge))
-    tau = hinge.torques(alpha, rate)
-    return np.linalg.solve(np.swapaxes(angle_jacobian(alpha), -1, -2), tau[..., None])[..., 0]
+def hinge_wing_torques(hinge: Hinge | None, Q: ArrayLike, Omega: ArrayLike, stroke_plane_angle: float = 0.0,
+                       applied: ArrayLike | None = None) -> NDArray:
+    """The hinge's torques (plus coordinate torques ``applied (..., 2, 3)``, if given) as wing-frame joint
+    torques ``(..., 2, 3)`` (the dual of ``Omega``): ``tau_w = J^{-T} tau_alpha`` at the wing angles and rates of
+    ``Q``, ``Omega`` (:func:`joint_wing_torques`)."""
+    return _stack(_joint_rows(hinge, Q, Omega, stroke_plane_angle, applied)[0], (2, 3))
+
+
+def _joint_rows(hinge: Hinge | None, Q: ArrayLike, Omega: ArrayLike, stroke_plane_angle: float,
+                applied: ArrayLike | None) -> tuple[tuple, tuple]:
+    """:func:`joint_wing_torques` of arrays: ``(all, applied only)`` as components."""
+    hp = hinge_rows(hinge)
+    QL, QR, OmL, OmR = _wing_rows(Q, Omega)
+    a, d, JL, JR = joint_state_rows(QL, QR, OmL, OmR, _tilt(stroke_plane_angle), [hp[8 * i + 2] for i in range(6)])
+    if applied is None:
+        ap: Any = (0.0,) * 6
+    else:
+        x = np.asarray(applied, dtype=float)
+        ap = tuple(x[..., w, k] for w in range(2) for k in range(3))
+    return joint_wing_torques(a, d, JL, JR, hp, ap)

@@ -464,6 +464,23 @@ def wing_frames(aL: tuple, dL: tuple, aR: tuple, dR: tuple, P: tuple) -> tuple:
             mirror3(kR))
 
 
+@kernel
+def angles_of(M: tuple) -> tuple:
+    """``(phi, theta, psi)`` of a left-wing rotation without tilt, ``M = R_z(-phi) R_x(theta) R_y(-psi)`` (9,
+    row-major): ``theta = asin(M_21)`` in ``[-pi/2, pi/2]``, ``phi = -atan2(-M_01, M_11)`` and
+    ``psi = -atan2(-M_20, M_22)`` in ``(-pi, pi]`` (the inverse of :func:`angle_frame`'s ``Q``)."""
+    return -R_.atan2(-M[1], M[4]), R_.asin(M[7]), -R_.atan2(-M[6], M[8])
+
+
+@kernel
+def wing_angle_rows(QL: tuple, QR: tuple, P: tuple) -> tuple[tuple, tuple]:
+    """Both wings' angles from their rotations (9 components each; the right wing read in the mirrored
+    convention) and the stroke-plane tilt ``P``: :func:`angles_of` of ``P^T Q_L`` and of ``P^T S Q_R S``."""
+    Pt = R_.transpose(P)
+    SQS = (QR[0], -QR[1], QR[2], -QR[3], QR[4], -QR[5], QR[6], -QR[7], QR[8])
+    return angles_of(R_.mm(Pt, QL)), angles_of(R_.mm(Pt, SQS))
+
+
 def angle_motion(phi: NDArray, theta: NDArray, psi: NDArray) -> tuple[NDArray, NDArray, NDArray]:
     """``Q``, ``Omega``, ``Omega_dot`` of a left wing (no stroke-plane tilt) from its angles, each given as
     ``(value, rate, acceleration)`` stacked on the first axis: ``Q = R_z(-phi) R_x(theta) R_y(-psi)``
@@ -596,15 +613,11 @@ def wing_angles(Q: ArrayLike, stroke_plane_angle: float = 0.0) -> NDArray:
     Q = val.rotation_matrices("Q", Q)
     if Q.shape[-3:] != (2, 3, 3):
         raise ValueError(f"Q must have shape (..., 2, 3, 3), got {Q.shape}")
-    P = _rot(1, np.asarray(stroke_plane_angle, dtype=float))
-    S = MIRROR
-    left = P.T @ Q[..., 0, :, :]
-    right = P.T @ (S @ Q[..., 1, :, :] @ S)
-    M = np.stack([left, right], axis=-3)
-    b = np.arcsin(np.clip(M[..., 2, 1], -1.0, 1.0))
-    a = np.arctan2(-M[..., 0, 1], M[..., 1, 1])
-    c = np.arctan2(-M[..., 2, 0], M[..., 2, 2])
-    return np.stack([-a, b, -c], axis=-1)
+    P = tuple(float(x) for x in _rot(1, np.asarray(val.real_scalar("stroke_plane_angle", stroke_plane_angle),
+                                                     dtype=float)).ravel())
+    QL, QR = (tuple(Q[..., w, i // 3, i % 3] for i in range(9)) for w in range(2))
+    aL, aR = wing_angle_rows(QL, QR, P)
+    return np.stack([_stack(aL, (3,)), _stack(aR, (3,))], axis=-2)
 
 
 def _hover_wing(f: float, Phi: float, a_down: float, a_up: float, K: float, C: float,

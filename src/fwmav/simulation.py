@@ -339,6 +339,13 @@ class _Problem:
         self.shape_mode = kinematics is not None
         self._torque_rows = None if torques is None or callable(torques) else dyn._rows(
             np.broadcast_to(torques, batch + (2, 3)) if batch else torques, 2)
+        from .joints import JointTorques
+
+        #: Coordinate torques (a JointTorques) and joint laws act on the wing angles, in one kernel call.
+        self.coordinate_torques = torques if isinstance(torques, JointTorques) else None
+        self.joints = not self.shape_mode and (hinge is not None or self.coordinate_torques is not None)
+        source = hinge if hinge is not None else self.coordinate_torques
+        self.beta = float(source.stroke_plane_angle) if self.joints else 0.0
 
     @property
     def mode(self) -> str:
@@ -367,13 +374,15 @@ class _Problem:
                                 (self.batch + (12,),), "a generalized force")
             rows = dyn._rows(gf, 1)
             f0, fw = rows[:6], rows[6:]
-        if self.torques is not None:
+        if self.torques is not None and self.coordinate_torques is None:
             tau = self._torque_rows if self._torque_rows is not None else dyn._rows(self.torque_at(t, st), 2)
             fw = tau if fw is dyn.ZERO6 else tuple(a + b for a, b in zip(fw, tau, strict=True))
-        if self.hinge is not None and not self.shape_mode:
+        if self.joints:  # the joint laws and the coordinate torques, as wing-frame torques
             from .joints import hinge_wing_torques
 
-            th = dyn._rows(hinge_wing_torques(self.hinge, st.Q, st.Omega, self.hinge.stroke_plane_angle), 2)
+            ct = self.coordinate_torques
+            th = dyn._rows(hinge_wing_torques(self.hinge, st.Q, st.Omega, self.beta,
+                                              None if ct is None else ct.coordinate_torques(t)), 2)
             fw = th if fw is dyn.ZERO6 else tuple(a + b for a, b in zip(fw, th, strict=True))
         return f0, fw
 
@@ -516,6 +525,12 @@ def _check_joints(passive: Any, hinge: Any, kinematics: Any, feedback: Any, wing
         except ValueError:
             raise ValueError(f"hinge parameters of batch shape {hinge.batch_shape} do not broadcast with the "
                              f"run's batch {batch}") from None
+    from .joints import JointTorques
+
+    if isinstance(wing_torques, JointTorques) and hinge is not None and \
+            hinge.stroke_plane_angle != wing_torques.stroke_plane_angle:
+        raise ValueError(f"wing_torques.stroke_plane_angle ({wing_torques.stroke_plane_angle}) differs from the "
+                         f"hinge's ({hinge.stroke_plane_angle}): both act on the same wing angles")
     if passive is None:
         if hinge is not None and kinematics is not None:
             raise ValueError("with kinematics every wing angle is prescribed, so a hinge has nothing to act on: "
