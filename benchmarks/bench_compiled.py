@@ -120,6 +120,12 @@ def single(steps: int, smoke: bool) -> list[dict]:
     bee = fw.presets.robobee()
     T = 1.0 / bee.frequency
     bee_aero = replace(bee.aero, rotational_damping=5.0)
+    from fwmav.cli import _stroke_actuator, _torque_mode_start
+
+    alpha0, amp = _torque_mode_start(bee)
+    Q0, Om0, _ = fw.joints.wing_motion(alpha0, 0 * alpha0, 0 * alpha0, bee.hinge.stroke_plane_angle)
+    s0 = bee.initial_state
+    bee_torque = fw.State(s0.R, s0.x, Q0, s0.v, s0.omega, Om0)
     cases: dict[str, Callable[[int], Callable[[], object]]] = {  # n steps -> a run
         "robot, vacuum, torque-driven": lambda n: lambda: fw.simulate(veh, one, n * dt, dt, save_every=n),
         "drosophila, shape + quasi-steady (32 strips)": lambda n: lambda: fw.simulate(
@@ -128,6 +134,9 @@ def single(steps: int, smoke: bool) -> list[dict]:
         f"robobee, mixed: passive pitch + quasi-steady ({bee.aero.n_elements} strips)": lambda n: lambda: fw.simulate(
             bee.vehicle, bee.initial_state, n * T / 200, T / 200, kinematics=bee.kinematics, aero=bee_aero,
             passive=("pitch",), hinge=bee.hinge, save_every=n),
+        "robobee, torque-driven: stroke torque, hinge + quasi-steady": lambda n: lambda: fw.simulate(
+            bee.vehicle, bee_torque, n * T / 200, T / 200, wing_torques=_stroke_actuator(bee, amp), hinge=bee.hinge,
+            aero=bee_aero, save_every=n),
     }
     for name, run_of in cases.items():
         for path in ("compiled", "numpy"):

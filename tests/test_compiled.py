@@ -262,8 +262,9 @@ def test_torque_mode_with_joints_accelerations_equal_numpy(rng):
 
 def test_torque_mode_with_joints_runs_compiled_and_equals_numpy():
     """The CLI's torque mode (RoboBee: a sinusoidal stroke torque, the preset's hinge, aerodynamics): 1000
-    compiled steps equal the NumPy path's to 1e-10, also for a batch of three pitch stiffnesses; an adaptive run
-    with joint laws and constant torques compiles and takes the NumPy path's steps."""
+    compiled steps equal the NumPy path's to 1e-10, also for a batch of three pitch stiffnesses; adaptive runs
+    with joint laws, with constant torques or the stroke torque's law evaluated in the compiled loop, take the
+    NumPy path's steps and record the same torques and energy."""
     from dataclasses import replace
 
     from fwmav.cli import _stroke_actuator, _torque_mode_start
@@ -290,11 +291,14 @@ def test_torque_mode_with_joints_runs_compiled_and_equals_numpy():
         numba.set_num_threads(threads)
     assert a.batch_shape == (3,)
     assert_same(a, b, 1e-10)
-    a, b = both(**{**kw, "duration": T / 4, "wing_torques": np.full((2, 3), 1e-6), "method": "rkmk45", "rtol": 1e-8,
-                   "atol": 1e-11})
-    assert a.path == "compiled" and (a.n_steps, a.n_rejected, a.nfev) == (b.n_steps, b.n_rejected, b.nfev)
-    xa, xb = np.asarray(a.states[-1].xi), np.asarray(b.states[-1].xi)
-    assert np.abs(xa - xb).max() <= 1e-7 * np.abs(xb).max()
+    for torques in (np.full((2, 3), 1e-6), kw["wing_torques"]):  # constant, and the laws evaluated in the loop
+        a, b = both(**{**kw, "duration": T / 4, "wing_torques": torques, "aero": None, "method": "rkmk45",
+                       "rtol": 1e-8, "atol": 1e-11})
+        assert a.path == "compiled" and (a.n_steps, a.n_rejected, a.nfev) == (b.n_steps, b.n_rejected, b.nfev)
+        xa, xb = np.asarray(a.states[-1].xi), np.asarray(b.states[-1].xi)
+        assert np.abs(xa - xb).max() <= 1e-7 * np.abs(xb).max()
+        assert a.hinge is b.hinge and np.abs(a.energy() - b.energy()).max() <= 1e-7 * np.abs(b.energy()).max()
+        assert np.abs(a.wing_torques - b.wing_torques).max() <= 1e-7 * np.abs(b.wing_torques).max()
 
 
 # --------------------------------------------------------------------------- trajectories
@@ -440,9 +444,9 @@ def test_runs_that_cannot_compile_say_why():
         "adaptive shape-driven": dict(common, kinematics=o.kinematics, aero=FLY.aero, method="rkmk45"),
         "t_eval and events": dict(vehicle=FLY.vehicle, state0=o.state, duration=1e-4, dt=1.0, method="rkmk45",
                                   t_eval=[0.0, 5e-5]),
-        "evaluates the JointTorques laws": dict(vehicle=BEE.vehicle, state0=BEE.initial_state, duration=2e-5,
-                                                dt=1e-5, wing_torques=fw.JointTorques(stroke=1e-6), hinge=BEE.hinge,
-                                                method="rkmk45"),
+        "Constant and Sinusoid laws only": dict(vehicle=BEE.vehicle, state0=BEE.initial_state, duration=2e-5,
+                                                dt=1e-5, hinge=BEE.hinge, method="rkmk45", wing_torques=fw.JointTorques(
+                                                    stroke=fw.kinematics.Fourier(120.0, sin=(1e-6,)))),
         "adaptive mixed-mode": dict(vehicle=BEE.vehicle, state0=BEE.initial_state, duration=2e-5, dt=1e-5,
                                     kinematics=BEE.kinematics, passive=("pitch",), hinge=BEE.hinge, method="rkmk45"),
     }

@@ -245,7 +245,7 @@ def test_torque_mode_with_hinges_on_all_angles_against_mujoco(seed):
     Q0, Om0, _ = wing_motion(alpha0, rate0, 0 * alpha0, beta)
     dt, n = 1e-5, 1000
     tr = fw.simulate(veh, fw.State(R0, x0, Q0, v0, om0, Om0), n * dt, dt, hinge=hinge)
-    assert tr.mode == "torque" and tr.path == "numpy"
+    assert tr.mode == "torque"  # (on either path: compiled when numba is installed)
     mj = engines.mujoco_chain_trajectory(p, beta, laws, R0, x0, alpha0, v0, om0, rate0, dt, n)
     alpha, rate = joint_state(tr.states.Q, tr.states.Omega, beta)
     from fwmav.testing import rotation_angle

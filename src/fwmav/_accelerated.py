@@ -55,8 +55,9 @@ def plan(prob: Any, adaptive: bool, t_eval: Any = None, events: Any = None) -> t
     if adaptive and (prob.shape_mode or mixed):
         return None, (f"an adaptive {'mixed-mode' if mixed else 'shape-driven'} run evaluates the wing motion at "
                       "stage times not known ahead")
-    if adaptive and prob.coordinate_torques is not None:
-        return None, "an adaptive run evaluates the JointTorques laws at stage times not known ahead"
+    if adaptive and prob.coordinate_torques is not None and prob.coordinate_torques.law_rows() is None:
+        return None, ("an adaptive run evaluates the JointTorques laws at stage times not known ahead: compiled "
+                      "for Constant and Sinusoid laws only")
     if t_eval is not None or events:
         return None, "t_eval and events use the dense output of the NumPy solver"
     be = _jit.backend()
@@ -98,7 +99,9 @@ class _Packed:
 
             const = None if prob.torques is None or callable(prob.torques) else np.broadcast_to(
                 np.asarray(prob.torques, dtype=float), prob.batch + (2, 3))
-            self.tau = be.pack_joint_torques(_tilt(prob.beta), hinge_rows(prob.hinge), const, prob.batch)
+            ct = prob.coordinate_torques
+            self.tau = be.pack_joint_torques(_tilt(prob.beta), hinge_rows(prob.hinge), const, prob.batch,
+                                             None if ct is None else ct.law_rows())
         else:
             tau = np.zeros((1, 6)) if prob.torques is None else np.broadcast_to(
                 np.asarray(prob.torques, dtype=float), prob.batch + (2, 3)).reshape(-1, 6)
@@ -319,6 +322,21 @@ def _save(prob: Any, saved: Any, t: NDArray, out_rot: NDArray, out_vec: NDArray,
 # --------------------------------------------------------------------------- adaptive
 
 
+def _applied(prob: Any, t: NDArray, r: NDArray, v: NDArray) -> NDArray | None:
+    """The applied wing torques ``(m, *batch, 2, 3)`` of a JointTorques at saved solver-layout blocks ``r (m, k, 9,
+    *batch)``, ``v (m, n, *batch)`` (``None`` for constant torques: the record needs none)."""
+    ct = prob.coordinate_torques
+    if ct is None:
+        return None
+    from .joints import hinge_wing_torques
+
+    m, b = t.shape[0], prob.batch
+    Q = np.moveaxis(r[:, 1:].reshape((m, 2, 3, 3) + b), (1, 2, 3), (-3, -2, -1))
+    Om = np.moveaxis(v[:, 9:15].reshape((m, 2, 3) + b), (1, 2), (-2, -1))
+    applied = ct.coordinate_torques(t).reshape((m,) + (1,) * len(b) + (2, 3))
+    return hinge_wing_torques(None, Q, Om, ct.stroke_plane_angle, applied)
+
+
 class AdaptiveResult:
     """What :func:`run_adaptive` leaves: state, counters and the failure, if any."""
 
@@ -348,13 +366,13 @@ def run_adaptive(be: Any, prob: Any, tab: Any, rots: NDArray, y: NDArray, durati
         control[11] = 0
         try:
             m = be.adaptive_steps(pk.mode, False, pk.P, pk.tau, pk.ap, pk.elem, prob.g, rot, vec, control, pk.A, pk.b,
-                                  pk.e, tab.order, tab.fsal, save_every, out_t, out_rot, out_vec, K0, L0)
+                                  pk.c, pk.e, tab.order, tab.fsal, save_every, out_t, out_rot, out_vec, K0, L0)
         except (ZeroDivisionError, OverflowError, FloatingPointError):  # a singular mass matrix
             m = int(control[11])
             control[9] = 4
         if m:
             r, v = _from_rows(prob, out_rot[:m], out_vec[:m])
-            saved.add(out_t[:m].tolist(), r, v, None)
+            saved.add(out_t[:m].tolist(), r, v, _applied(prob, out_t[:m], r, v))
         if control[9] != 0 or control[0] >= duration:
             break
     r, v = _from_solver(prob, rot, vec)

@@ -165,14 +165,27 @@ def pack_joints(free: Any, P: tuple, hinge_params: list, batch: tuple[int, ...])
     return np.array(np.broadcast_to(full, batch + (N_JOINT,)).reshape(-1, N_JOINT), order="C")
 
 
-def pack_joint_torques(P: tuple, hinge_params: list, torques: Any, batch: tuple[int, ...]) -> np.ndarray:
-    """The joint row of a torque-driven run with joints ``(1 or B, N_JOINT + 6)``: :func:`pack_joints` without
-    passive angles, then the constant wing torques (``None``: zero)."""
+def pack_joint_torques(P: tuple, hinge_params: list, torques: Any, batch: tuple[int, ...],
+                       laws: list[float] | None = None) -> np.ndarray:
+    """The joint row of a torque-driven run with joints ``(1 or B, N_JOINT + 6 [+ 30])``: :func:`pack_joints`
+    without passive angles, the constant wing torques (``None``: zero) and, for the adaptive loop, the
+    coordinate-torque laws (:meth:`fwmav.joints.JointTorques.law_rows`)."""
     rows = pack_joints((0.0, 0.0, 0.0), P, hinge_params, batch)
     tau = np.zeros((1, 6)) if torques is None else np.asarray(torques, dtype=float).reshape(-1, 6)
     n = max(rows.shape[0], tau.shape[0])
-    return np.ascontiguousarray(np.concatenate([np.broadcast_to(rows, (n, N_JOINT)), np.broadcast_to(tau, (n, 6))],
-                                               axis=1))
+    parts = [np.broadcast_to(rows, (n, N_JOINT)), np.broadcast_to(tau, (n, 6))]
+    if laws is not None:
+        parts.append(np.broadcast_to(np.asarray(laws, dtype=float), (n, 30)))
+    return np.ascontiguousarray(np.concatenate(parts, axis=1))
+
+
+@njit(cache=_CACHE, **OPTIONS)
+def _law_torques(row: Any, t: float, out: Any) -> None:
+    """The coordinate torques (6) of the laws packed after a joint row (:func:`pack_joint_torques`) at ``t``,
+    into ``out[:6]``: ``offset + amplitude sin(w t + phase)``, as :class:`fwmav.kinematics.Sinusoid`."""
+    for i in range(6):
+        p = N_JOINT + 6 + 5 * i
+        out[i] = row[p + 1] if row[p] == 0.0 else row[p + 1] + row[p + 2] * math.sin(row[p + 3] * t + row[p + 4])
 
 
 def pack_tableau(tab: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, bool]:
@@ -670,13 +683,15 @@ def _norm(atol: float, rtol: float, rot_part: Any, vec_part: Any, scale: Any) ->
 
 @njit(cache=_CACHE, **OPTIONS)
 def adaptive_steps(mode: int, cg: bool, P: Any, tau: Any, ap: Any, elem: Any, g: float, rot: Any, vec: Any,
-                   control: Any, A: Any, Bw: Any, E: Any, order: int, fsal: bool, save_every: int,
+                   control: Any, A: Any, Bw: Any, Cn: Any, E: Any, order: int, fsal: bool, save_every: int,
                    out_t: Any, out_rot: Any, out_vec: Any, K0: Any, L0: Any) -> int:
     """Adaptive RKMK steps of a torque-driven batch sharing one step (the rules of ``AdaptiveLieSolver``).
 
     ``control``: ``[t, t_bound, h, max_step, rtol, atol, nfev, n_accepted, n_rejected, status, started,
     rows written]``, updated in place (``h <= 0`` with ``started = 0``: pick the first step). ``mode`` must be
-    :data:`MODE_TORQUE` or :data:`MODE_JOINTS` (no coordinate torques: ``kin`` is zero) and ``cg`` False (arguments, so that the stage function is the fixed-step loops').
+    :data:`MODE_TORQUE` or :data:`MODE_JOINTS` (whose coordinate-torque laws, if packed in ``tau``, are
+    evaluated at the stage times ``t + Cn_i h``) and ``cg`` False (arguments, so that the stage function is the
+    fixed-step loops').
     ``K0``, ``L0``: the first-stage evaluation at the current point (FSAL), kept between calls. Runs until
     ``t_bound``, a full output buffer (``out_t``) or a failure (``status``: 1 non-finite error estimate,
     2 step-size underflow, 3 non-finite
@@ -689,12 +704,15 @@ def adaptive_steps(mode: int, cg: bool, P: Any, tau: Any, ap: Any, elem: Any, g:
     nfev, n_acc, n_rej = int(control[6]), int(control[7]), int(control[8])
     zero, one = np.int64(0), np.int64(1)  # (not literal constants: one compiled stage function for all)
     kin = np.zeros((s, 30))
+    laws = mode == MODE_JOINTS and tau.shape[1] > N_JOINT + 6  # coordinate torques at each stage time
     wt, wt0 = np.zeros(6), np.zeros(6)
     rates = np.zeros((k_rot, 3))
     K = np.zeros((B, s, k_rot, 3))
     L = np.zeros((B, s, n_vec))
     rs, ys, sig = np.empty((k_rot, 9)), np.empty(n_vec), np.zeros((k_rot, 3))
     if control[10] == 0.0:
+        if laws:
+            _law_torques(tau[0], t, kin[0])
         for b in range(B):
             _stages(mode, _constants(P[b if P.shape[0] > 1 else 0]), tau[b if tau.shape[0] > 1 else 0], ap, elem,
                     g, 0.0, rot[b], vec[b], A, cg, kin, K[b], L[b], zero, one, rs, ys, sig, rates, wt, wt0)
@@ -715,6 +733,8 @@ def adaptive_steps(mode: int, cg: bool, P: Any, tau: Any, ap: Any, elem: Any, g:
             h0 = min(h0, span, max_step)
             d2 = 0.0
             r1, y1 = np.empty((k_rot, 9)), np.empty(n_vec)
+            if laws:
+                _law_torques(tau[0], t + h0, kin[0])
             for b in range(B):
                 sc = _scale(atol, rtol, vec[b], vec[b] + 1e-3 * span * L0[b]) if atol == 0.0 else \
                     _scale(atol, rtol, vec[b], vec[b])
@@ -743,6 +763,9 @@ def adaptive_steps(mode: int, cg: bool, P: Any, tau: Any, ap: Any, elem: Any, g:
             if t + h > t_bound or t_bound - (t + h) < 1e-12 * h:
                 h = t_bound - t
             err = 0.0
+            if laws:
+                for i in range(1, s):
+                    _law_torques(tau[0], t + Cn[i] * h, kin[i])
             for b in range(B):
                 tb = tau[b if tau.shape[0] > 1 else 0]
                 K[b, 0] = K0[b]
@@ -781,6 +804,8 @@ def adaptive_steps(mode: int, cg: bool, P: Any, tau: Any, ap: Any, elem: Any, g:
                 K0[b] = last[b]  # the last stage is evaluated at the new point
                 L0[b] = L[b, s - 1]
             else:
+                if laws:
+                    _law_torques(tau[0], t, kin[0])
                 _stages(mode, _constants(P[b if P.shape[0] > 1 else 0]), tau[b if tau.shape[0] > 1 else 0], ap,
                         elem, g, 0.0, rot[b], vec[b], A, cg, kin, K[b], L[b], zero, one, rs, ys, sig, rates, wt, wt0)
                 K0[b] = K[b, 0]

@@ -340,6 +340,26 @@ class JointTorques:
                 for side in (self, other)]
         return np.stack([np.stack(c, axis=-1) for c in cols], axis=-2)
 
+    def law_rows(self) -> list[float] | None:
+        """The laws as the compiled adaptive loop evaluates them, 5 numbers per coordinate (left wing first):
+        ``(0, value, 0, 0, 0)`` for a constant, ``(1, offset, amplitude, 2 pi f, phase)`` for a sinusoid;
+        ``None`` if another law is among them (the run then takes the NumPy path)."""
+        from .kinematics import Constant, Sinusoid
+
+        other = self if self.right is None else self.right
+        out: list[float] = []
+        for side in (self, other):
+            for k in ANGLES:
+                law = getattr(side, k)
+                if type(law) is Constant:
+                    out += [0.0, float(law.value), 0.0, 0.0, 0.0]
+                elif type(law) is Sinusoid:
+                    out += [1.0, float(law.offset), float(law.amplitude), 2.0 * np.pi * float(law.frequency),
+                            float(law.phase)]
+                else:
+                    return None
+        return out
+
     def __call__(self, t: float, state: Any) -> NDArray:
         """The wing-frame joint torques ``(..., 2, 3)`` at time ``t`` and the state's wing angles."""
         return hinge_wing_torques(None, state.Q, state.Omega, self.stroke_plane_angle,

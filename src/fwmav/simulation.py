@@ -1335,7 +1335,8 @@ _ADAPTIVE_FAILURES = {1: "non-finite error estimate",
 def _adaptive_compiled(backend: Any, prob: _Problem, tab: Tableau, rots: NDArray, y: NDArray, duration: float,
                        max_step: float, rtol: float, atol: float, first_step: float | None, save_every: int,
                        on_failure: str) -> Trajectory:
-    """The adaptive run on the compiled path (torque-driven, constant torques, no t_eval or events)."""
+    """The adaptive run on the compiled path (torque-driven, constant torques or JointTorques' built-in laws, joint
+    laws; no t_eval or events)."""
     saved = _Saved(prob)
     saved.keep(0.0, rots, y)
     res = None
@@ -1347,7 +1348,7 @@ def _adaptive_compiled(backend: Any, prob: _Problem, tab: Tableau, rots: NDArray
             t=t, states=states, wing_torques=tau, vehicle=prob.vehicle, gravity=prob.g, aero=prob.aero,
             mode="torque", method=tab.name, status=status, message=message, nfev=res.nfev if res else 1,
             n_steps=res.n_accepted if res else 0, n_rejected=res.n_rejected if res else 0, path="compiled",
-            dt=max_step, metadata={"rtol": rtol, "atol": atol})
+            dt=max_step, metadata={"rtol": rtol, "atol": atol}, **prob.joint_results(saved))
 
     try:
         res = _accelerated.run_adaptive(backend, prob, tab, rots, y, duration, max_step, rtol, atol, first_step,
