@@ -135,18 +135,13 @@ def test_quasi_steady_accelerations_equal_numpy(name, variant, rng):
     assert _rel(got_t, acc) <= 1e-12
 
 
-@pytest.mark.parametrize("free", [(False, False, True), (False, True, True), (True, False, False)])
-def test_mixed_mode_accelerations_and_torques_equal_numpy(free, rng):
-    """Mixed mode (passive angles on joint laws, with aerodynamics): the compiled field equals
-    ``fwmav.mixed_accelerations`` on 30 random states, angles, joint laws and tilts."""
-    from fwmav.joints import hinge_rows, wing_motion
-    from fwmav.kinematics import _rot
+def _random_joint_states(rng, N: int, beta: float):
+    """``N`` random states of RoboBee's wings at angles ``a`` with rates ``d``, on batched joint laws with stops on
+    all three angles (tilted axes ``beta``): ``(a, d, hinge, state)``."""
+    from fwmav.joints import wing_motion
 
-    pre = fw.presets.robobee()
-    N = 30
-    beta = 0.3
     a = rng.uniform(-1.0, 1.0, (N, 2, 3))
-    d, dd = rng.normal(size=(N, 2, 3)) * 300, rng.normal(size=(N, 2, 3)) * 3e5
+    d = rng.normal(size=(N, 2, 3)) * 300
     law = fw.JointLaw(stiffness=rng.uniform(0.5, 2, N) * 1e-6, damping=rng.uniform(0, 1, N) * 1e-9,
                       rest=rng.uniform(-0.3, 0.3, N), lower=-0.4, upper=0.5, stop_stiffness=1e-5, stop_damping=1e-8,
                       stop_width=0.05)
@@ -154,6 +149,20 @@ def test_mixed_mode_accelerations_and_torques_equal_numpy(free, rng):
     Q, Om, _ = wing_motion(a, d, 0 * a, beta)
     st = fw.State(fw.lie.exp_so3(rng.normal(size=(N, 3))), rng.normal(size=(N, 3)), Q,
                   rng.normal(size=(N, 3)) * 0.5, rng.normal(size=(N, 3)) * 5, Om)
+    return a, d, hinge, st
+
+
+@pytest.mark.parametrize("free", [(False, False, True), (False, True, True), (True, False, False)])
+def test_mixed_mode_accelerations_and_torques_equal_numpy(free, rng):
+    """Mixed mode (passive angles on joint laws, with aerodynamics): the compiled field equals
+    ``fwmav.mixed_accelerations`` on 30 random states, angles, joint laws and tilts."""
+    from fwmav.joints import hinge_rows
+    from fwmav.kinematics import _rot
+
+    pre = fw.presets.robobee()
+    N, beta = 30, 0.3
+    a, d, hinge, st = _random_joint_states(rng, N, beta)
+    dd = rng.normal(size=(N, 2, 3)) * 3e5
     a0, acc, act = fw.mixed_accelerations(pre.vehicle, st, a, d, dd, np.array(free), hinge, aero=pre.aero)
 
     c = fw.dynamics.constants(pre.vehicle, fw.dynamics.wing_inertia(pre.vehicle, pre.aero))
@@ -223,19 +232,11 @@ def test_torque_mode_with_joints_accelerations_equal_numpy(rng):
     coordinate torques and constant wing torques, with aerodynamics: the compiled field equals the NumPy path's
     accelerations, and its record of the applied torques equals ``const + J^{-T} tau_alpha`` solved by NumPy's
     ``linalg.solve``."""
-    from fwmav.joints import _tilt, angle_jacobian, hinge_rows, hinge_wing_torques, joint_state, wing_motion
+    from fwmav.joints import _tilt, angle_jacobian, hinge_rows, hinge_wing_torques, joint_state
 
     pre = fw.presets.robobee()
     N, beta = 30, 0.3
-    a = rng.uniform(-1.0, 1.0, (N, 2, 3))
-    d = rng.normal(size=(N, 2, 3)) * 300
-    law = fw.JointLaw(stiffness=rng.uniform(0.5, 2, N) * 1e-6, damping=rng.uniform(0, 1, N) * 1e-9,
-                      rest=rng.uniform(-0.3, 0.3, N), lower=-0.4, upper=0.5, stop_stiffness=1e-5, stop_damping=1e-8,
-                      stop_width=0.05)
-    hinge = fw.Hinge(stroke=law, deviation=law, pitch=law, stroke_plane_angle=beta)
-    Q, Om, _ = wing_motion(a, d, 0 * a, beta)
-    st = fw.State(fw.lie.exp_so3(rng.normal(size=(N, 3))), rng.normal(size=(N, 3)), Q,
-                  rng.normal(size=(N, 3)) * 0.5, rng.normal(size=(N, 3)) * 5, Om)
+    a, d, hinge, st = _random_joint_states(rng, N, beta)
     applied = rng.normal(size=(N, 2, 3)) * 1e-5
     const = rng.normal(size=(N, 2, 3)) * 1e-6
     tau = const + hinge_wing_torques(hinge, st.Q, st.Omega, beta, applied)
