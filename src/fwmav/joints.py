@@ -550,36 +550,45 @@ def joint_state_rows(QL: tuple, QR: tuple, OmL: tuple, OmR: tuple, P: tuple, nea
     Returns ``(a, d, JL, JR)``.
     """
     aL, aR = kn.wing_angle_rows(QL, QR, P)
-    raw = (aL[0], aL[1], aL[2], aR[0], aR[1], aR[2])
-    a = [near[i] + R_.wrap(raw[i] - near[i]) for i in range(6)]
+    aL = (_branch(aL[0], near[0]), _branch(aL[1], near[1]), _branch(aL[2], near[2]))
+    aR = (_branch(aR[0], near[3]), _branch(aR[1], near[4]), _branch(aR[2], near[5]))
     zero = (0.0, 0.0, 0.0)
-    JL, JR = kn.wing_frames((a[0], a[1], a[2]), zero, (a[3], a[4], a[5]), zero, P)[4:6]
+    JL, JR = kn.wing_frames(aL, zero, aR, zero, P)[4:6]
     dL = R_.solve_columns(JL[0], JL[1], JL[2], OmL)[0]
     dR = R_.solve_columns(JR[0], JR[1], JR[2], OmR)[0]
-    return a, [dL[0], dL[1], dL[2], dR[0], dR[1], dR[2]], JL, JR
+    return aL + aR, dL + dR, JL, JR
 
 
 @kernel
-def joint_wing_torques(a: Any, d: Any, JL: tuple, JR: tuple, hp: Any, applied: Any) -> tuple[tuple, tuple]:
+def _branch(angle: Any, near: Any) -> Any:
+    """``angle`` moved by a multiple of ``2 pi`` into ``[near - pi, near + pi)``."""
+    return near + R_.wrap(angle - near)
+
+
+@kernel
+def _law_torques(hp: Any, w: int, a: tuple, d: tuple) -> tuple:
+    """The joint laws' torques on wing ``w``'s three angles (``hp``: :func:`hinge_rows`)."""
+    o, i = 24 * w, 3 * w
+    return (joint_torque(hp[o], hp[o + 1], hp[o + 2], hp[o + 3], hp[o + 4], hp[o + 5], hp[o + 6], hp[o + 7], a[i],
+                         d[i]),
+            joint_torque(hp[o + 8], hp[o + 9], hp[o + 10], hp[o + 11], hp[o + 12], hp[o + 13], hp[o + 14],
+                         hp[o + 15], a[i + 1], d[i + 1]),
+            joint_torque(hp[o + 16], hp[o + 17], hp[o + 18], hp[o + 19], hp[o + 20], hp[o + 21], hp[o + 22],
+                         hp[o + 23], a[i + 2], d[i + 2]))
+
+
+@kernel
+def joint_wing_torques(a: tuple, d: tuple, JL: tuple, JR: tuple, hp: Any, applied: tuple) -> tuple[tuple, tuple]:
     """Wing-frame joint torques (the dual of ``Omega``, 6 components) of the joint laws ``hp`` (48,
     :func:`hinge_rows`) and of the coordinate torques ``applied`` (6) at the angles ``a`` and rates ``d``
     (:func:`joint_state_rows`): ``tau_w = J^{-T} (tau_law + tau_applied)``, the coordinate torques' power
     ``tau . alpha_dot`` being ``tau_w . Omega``. Returns ``(all, applied only)``."""
-    out = []
-    only = []
-    for w in range(2):
-        J = JL if w == 0 else JR
-        law = []
-        app = []
-        for k in range(3):
-            i = 3 * w + k
-            o = 8 * i
-            law.append(joint_torque(hp[o], hp[o + 1], hp[o + 2], hp[o + 3], hp[o + 4], hp[o + 5], hp[o + 6],
-                                    hp[o + 7], a[i], d[i]) + applied[i])
-            app.append(applied[i])
-        out.append(R_.solve_columns_transposed(J[0], J[1], J[2], (law[0], law[1], law[2])))
-        only.append(R_.solve_columns_transposed(J[0], J[1], J[2], (app[0], app[1], app[2])))
-    return out[0] + out[1], only[0] + only[1]
+    appL, appR = (applied[0], applied[1], applied[2]), (applied[3], applied[4], applied[5])
+    tL = R_.add(_law_torques(hp, 0, a, d), appL)
+    tR = R_.add(_law_torques(hp, 1, a, d), appR)
+    return (R_.solve_columns_transposed(JL[0], JL[1], JL[2], tL) + R_.solve_columns_transposed(JR[0], JR[1], JR[2], tR),
+            R_.solve_columns_transposed(JL[0], JL[1], JL[2], appL)
+            + R_.solve_columns_transposed(JR[0], JR[1], JR[2], appR))
 
 
 def _wing_rows(Q: ArrayLike, Omega: ArrayLike) -> tuple[tuple, tuple, tuple, tuple]:
