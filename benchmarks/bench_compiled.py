@@ -2,7 +2,8 @@
 
 Every case is timed 3 times (after a warm-up) and reported as min and median; ratios are against the
 reference timed in the same process (``mj_step`` called from Python, ``mujoco.rollout`` on one thread,
-scipy's DOP853, or the same run without aerodynamics).
+scipy's DOP853, or the same run without aerodynamics), the single-vehicle and batch runs each beside a run of
+their reference (min and median of the 3 ratios).
 
 Run:  python benchmarks/bench_compiled.py            (everything, ~3 min once compiled)
       python benchmarks/bench_compiled.py --compile  (also cold-compile and warm-start times, in subprocesses)
@@ -106,7 +107,7 @@ def single(steps: int, smoke: bool) -> list[dict]:
     orb = fly.hover
     rows = []
     mj = _mujoco(dt)
-    ref = None
+    ref = loop = None
     if mj is not None:
         mujoco, _, m, d = mj
 
@@ -141,11 +142,13 @@ def single(steps: int, smoke: bool) -> list[dict]:
     for name, run_of in cases.items():
         for path in ("compiled", "numpy"):
             n = steps if path == "compiled" else max(2, steps // (10 if smoke else 20))
-            t = timings(on(path, run_of(n)))
+            if loop is None:
+                t = timings(on(path, run_of(n)))
+            else:  # each run timed beside an mj_step loop (the machine's speed drifts between seconds)
+                t, r = paired_ratios(on(path, run_of(n)), loop)
             row = {"case": f"{name} [{path}]", "min_us": 1e6 * t[0] / n, "median_us": 1e6 * t[1] / n}
-            if ref is not None:
-                row["ratio_min"] = row["min_us"] / (1e6 * ref[0] / steps)
-                row["ratio_median"] = row["median_us"] / (1e6 * ref[1] / steps)
+            if loop is not None:
+                row["ratio_min"], row["ratio_median"] = r[0] * steps / n, r[1] * steps / n
             rows.append(row)
     return rows
 
@@ -181,12 +184,14 @@ def batched(N: int, steps: int) -> list[dict]:
                                  ("numpy", "numpy", 1)):
         if path == "compiled":
             _threads(threads)
-        t = timings(on(path, run))
+        if ref is None:
+            t = timings(on(path, run))
+        else:  # each run timed beside a one-thread rollout
+            t, r = paired_ratios(on(path, run), lambda: rollout.rollout(m, d, state0, nstep=steps))
         row = {"case": f"batch N={N} rkmk4 [{label}]", "min_us": 1e6 * t[0] / (N * steps),
                "median_us": 1e6 * t[1] / (N * steps)}
         if ref is not None:
-            row["ratio_min"] = t[0] / ref[0]
-            row["ratio_median"] = t[1] / ref[1]
+            row["ratio_min"], row["ratio_median"] = r
         rows.append(row)
     _threads(os.cpu_count() or 1)
     return rows

@@ -330,7 +330,7 @@ def _wing_forces(c: dyn.Constants, ap: Any, elem: Any, R: tuple, QL: tuple, QR: 
     return ZERO6, ZERO6
 
 
-@register_jitable(**OPTIONS)
+@njit(inline=INLINE, **OPTIONS)
 def _torque_field(c: dyn.Constants, ap: Any, elem: Any, g: float, rot: Any, vec: Any, tau: tuple, rates: Any,
                   dy: Any) -> None:
     """The torque-driven vector field with the wing-frame joint torques ``tau`` (6): rotations ``R, Q_L, Q_R``,
