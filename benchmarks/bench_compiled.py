@@ -312,7 +312,11 @@ bee = fw.presets.robobee(); T = 1 / bee.frequency
 tr = fw.simulate(bee.vehicle, bee.initial_state, T, T / 200, kinematics=bee.kinematics,
                  aero=replace(bee.aero, rotational_damping=5.0), passive=("pitch",), hinge=bee.hinge)
 t3 = time.perf_counter()
-print(t1 - t0, t2 - t1, t3 - t2, tr.path)
+from fwmav.cli import _stroke_actuator
+tr = fw.simulate(bee.vehicle, bee.initial_state, T, T / 200, wing_torques=_stroke_actuator(bee, 1.9e-5),
+                 hinge=bee.hinge, aero=replace(bee.aero, rotational_damping=5.0))
+t4 = time.perf_counter()
+print(t1 - t0, t2 - t1, t3 - t2, t4 - t3, tr.path)
 """
 
 
@@ -335,19 +339,19 @@ print(time.perf_counter() - t0)
 
 
 def compile_times() -> list[dict]:
-    """In fresh processes: import and the first shape-driven run, then the first adaptive (torque-driven) and the
-    first mixed-mode run, each compiling its mode, cold (empty cache) then warm (from the cache);
-    and numba's own floor for a warm start, a one-loop cached function from the same start (numpy and numba
-    imports, the first dispatch, the cache load)."""
+    """In fresh processes: import and the first shape-driven run, then the first adaptive (torque-driven), the
+    first mixed-mode and the first torque-driven run with joints (the CLI's torque mode), each compiling its
+    mode, cold (empty cache) then warm (from the cache); and numba's own floor for a warm start, a one-loop
+    cached function from the same start (numpy and numba imports, the first dispatch, the cache load)."""
     rows = []
     with tempfile.TemporaryDirectory() as cache:
         env = {**os.environ, "FWMAV_CACHE_DIR": cache}
         for label in ("cold (empty cache)", "warm (from the cache)", "warm (from the cache)"):
             r = subprocess.run([sys.executable, "-c", _COMPILE_PROBE], capture_output=True, text=True, env=env,
                                cwd=ROOT, timeout=600)
-            shape, adaptive, mixed, path = r.stdout.split()
+            shape, adaptive, mixed, joints, path = r.stdout.split()
             rows.append({"case": f"compile: {label}", "shape_s": float(shape), "adaptive_s": float(adaptive),
-                         "mixed_s": float(mixed), "path": path})
+                         "mixed_s": float(mixed), "joints_s": float(joints), "path": path})
     with tempfile.TemporaryDirectory() as floor:
         probe = os.path.join(floor, "probe.py")
         with open(probe, "w") as f:
@@ -398,7 +402,8 @@ def main(argv: list[str] | None = None) -> dict:
             print(f"{r['case']:<40} {r['min_s']:.2f} / {r['median_s']:.2f} s")
             continue
         print(f"{r['case']:<40} import + first shape-driven run {r['shape_s']:.2f} s, then first adaptive "
-              f"{r['adaptive_s']:.2f} s, first mixed {r['mixed_s']:.2f} s ({r['path']})")
+              f"{r['adaptive_s']:.2f} s, first mixed {r['mixed_s']:.2f} s, first torque-driven with joints "
+              f"{r['joints_s']:.2f} s ({r['path']})")
     return out
 
 
