@@ -151,6 +151,13 @@ def test_joint_torques_drive_mirror_symmetric_flight_and_are_checked():
         fw.JointTorques(pitch="stiff")
     with pytest.raises(TypeError, match="right must be a JointTorques"):
         fw.JointTorques(right=Hinge())
+    class Batched:  # a law of three vehicles' torques
+        def derivatives(self, t):
+            v = np.ones((3,) + np.shape(t))
+            return v, 0 * v, 0 * v
+
+    with pytest.raises(ValueError, match="stroke must be an unbatched law"):
+        fw.JointTorques(stroke=Batched())
 
 
 class TestMixedModeAgainstPinocchio:

@@ -83,7 +83,6 @@ def angle_jacobian(alpha: ArrayLike) -> NDArray:
     For the left wing ``J = [-R_y(psi) R_x(-theta) e_z, R_y(psi) e_x, -e_y]`` (the axes of
     :func:`fwmav.kinematics.angle_frame`), for the right wing ``J_R = -S J(alpha_R)``.
     """
-
     alpha = np.asarray(alpha, dtype=float)
     a = tuple(alpha[..., w, k] for w in range(2) for k in range(3))
     zero = (0.0, 0.0, 0.0)
@@ -303,8 +302,10 @@ class JointTorques:
     :class:`~fwmav.kinematics.Sinusoid`, :class:`~fwmav.kinematics.Fourier`, :class:`~fwmav.kinematics.Constant`,
     ...) or numbers. The right wing gets the same coordinate torques on its mirrored angles unless ``right``
     is given, so equal laws drive mirror-symmetric motion. As a ``wing_torques`` callable it returns the
-    wing-frame joint torques ``tau_w = J^{-T} tau_alpha`` at the state's wing angles; built-in laws run on
-    the compiled path (tabulated at the stage times), combined with a ``hinge`` in one kernel call.
+    wing-frame joint torques ``tau_w = J^{-T} tau_alpha`` at the state's wing angles. Fixed-step runs take the
+    compiled path with any laws (tabulated at the stage times), adaptive runs with ``Constant`` and
+    ``Sinusoid`` laws (evaluated in the compiled loop); a ``hinge`` joins them in one kernel call. The laws
+    are unbatched (one actuator for every vehicle of a batch).
 
     Parameters
     ----------
@@ -327,8 +328,14 @@ class JointTorques:
 
         object.__setattr__(self, "stroke_plane_angle", val.real_scalar("stroke_plane_angle",
                                                                        self.stroke_plane_angle))
+        probe = np.array([0.0, 1e-3])
         for k in ANGLES:
-            object.__setattr__(self, k, _as_angle(k, getattr(self, k)))
+            law = _as_angle(k, getattr(self, k))
+            value = np.asarray(law.derivatives(probe)[0], dtype=float)
+            if value.shape not in ((), (2,)) or not np.all(np.isfinite(value)):
+                raise ValueError(f"{k} must be an unbatched law of time with finite values: at t = {probe.tolist()} "
+                                 f"it gave shape {value.shape}, values {value.ravel()[:4].tolist()}")
+            object.__setattr__(self, k, law)
         if self.right is not None and (not isinstance(self.right, JointTorques) or self.right.right is not None):
             raise TypeError("right must be a JointTorques without a right of its own")
 

@@ -818,7 +818,9 @@ def simulate(vehicle: Vehicle, state0: State, duration: float, dt: float, *,
         Step (s), > 0; the last step is shortened to end exactly at ``duration``.
         For the adaptive ``"rkmk45"`` it is the largest step allowed.
     wing_torques : array_like (..., 2, 3) or callable(t, state), optional
-        Joint torques (torque-driven mode). Not allowed with ``kinematics``.
+        Joint torques (torque-driven mode), wing frame. Not allowed with ``kinematics``.
+        A :class:`fwmav.JointTorques` applies torques on the wing angles as laws of time
+        (an actuator on the stroke, say); it runs compiled, with a ``hinge`` in one kernel call.
     kinematics : callable(t) -> (Q, Omega, Omega_dot), optional
         Prescribed wing motion (shape-driven mode). The wing rotations and
         rates of ``state0`` are replaced by ``kinematics(0)``. *State-feedback*
