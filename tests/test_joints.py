@@ -310,7 +310,10 @@ def _energy_error(mode: str, n: int, beats: int = 2) -> float:
 def test_energy_balance_converges_at_fourth_order(mode, steps, floor):
     """Acceptance 3: actuator work = Delta(kinetic + gravitational + elastic) in vacuum without damping, in mixed
     and torque modes, converging at fourth order (rkmk4); measured at 200 steps per beat: 6.3e-9 (mixed) and
-    8.4e-8 (torque) per wingbeat, below 1e-9 from 400 (mixed) and 800 (torque) steps per beat."""
+    8.4e-8 (torque) per wingbeat over two beats from rest (1.4e-8 and 2.2e-7 over the first beat, which this
+    test runs), below 1e-9 from 400 (mixed) and 800 (torque) steps per beat. At 200 steps the torque mode's
+    error is the integrator's: the energy of the state is 2.1e-7 off (against a run at 6400 steps), the
+    Simpson work 1.6e-8."""
     errs = [_energy_error(mode, n, beats=1) for n in steps]
     orders = np.log2(np.array(errs[:-1]) / np.array(errs[1:]))
     assert np.all(orders > 3.6), (errs, orders)
