@@ -232,7 +232,8 @@ def test_torque_mode_with_joints_accelerations_equal_numpy(rng):
     coordinate torques and constant wing torques, with aerodynamics: the compiled field equals the NumPy path's
     accelerations, and its record of the applied torques equals ``const + J^{-T} tau_alpha`` solved by NumPy's
     ``linalg.solve``."""
-    from fwmav.joints import _tilt, angle_jacobian, hinge_rows, hinge_wing_torques, joint_state
+    from fwmav.joints import angle_jacobian, hinge_rows, hinge_wing_torques, joint_state
+    from fwmav.kinematics import tilt_rows
 
     pre = fw.presets.robobee()
     N, beta = 30, 0.3
@@ -245,7 +246,7 @@ def test_torque_mode_with_joints_accelerations_equal_numpy(rng):
     c = fw.dynamics.constants(pre.vehicle, fw.dynamics.wing_inertia(pre.vehicle, pre.aero))
     P = C.pack_constants(c, (N,))
     ap, elem = C.pack_aero(pre.aero, pre.vehicle)
-    jp = C.pack_joint_torques(_tilt(beta), hinge_rows(hinge), const, (N,))
+    jp = C.pack_joint_torques(tilt_rows(beta), hinge_rows(hinge), const, (N,))
     R = np.asarray(st.R).reshape(N, 1, 9)
     rot = np.ascontiguousarray(np.concatenate([R, np.asarray(st.Q).reshape(N, 2, 9)], axis=1))
     vec = np.ascontiguousarray(np.concatenate([st.x, st.v, st.omega, np.asarray(st.Omega).reshape(N, 6)], axis=-1))

@@ -95,12 +95,12 @@ class _Packed:
         if prob.mode == "mixed":  # the joint row takes the torques' place
             self.tau = be.pack_joints(prob.free_flags, prob.P, prob.hinge_params, prob.batch)
         elif prob.joints:  # the joint row, then the constant torques
-            from .joints import _tilt, hinge_rows
+            from .joints import hinge_rows
 
             const = None if prob.torques is None or callable(prob.torques) else np.broadcast_to(
                 np.asarray(prob.torques, dtype=float), prob.batch + (2, 3))
             ct = prob.coordinate_torques
-            self.tau = be.pack_joint_torques(_tilt(prob.beta), hinge_rows(prob.hinge), const, prob.batch,
+            self.tau = be.pack_joint_torques(prob.P, hinge_rows(prob.hinge), const, prob.batch,
                                              None if ct is None else ct.law_rows())
         else:
             tau = np.zeros((1, 6)) if prob.torques is None else np.broadcast_to(
@@ -184,17 +184,15 @@ def _tabulate_angles(prob: Any, times: NDArray) -> NDArray:
 
 
 def _tabulate_torques(prob: Any, times: NDArray) -> NDArray:
-    """Torque-driven with joints: the coordinate torques at ``times`` as rows ``(m, 1, 30)`` (the first 6; zero
-    without a :class:`fwmav.joints.JointTorques`)."""
+    """Torque-driven with a :class:`fwmav.joints.JointTorques`: its coordinate torques at ``times`` as rows
+    ``(m, 1, 30)`` (the first 6)."""
     from .simulation import CallableError, _user
 
+    tau = np.asarray(_user("wing_torques", prob.coordinate_torques.coordinate_torques, times), dtype=float)
+    if not np.isfinite(tau).all():
+        raise CallableError("wing_torques", "returned non-finite coordinate torques")
     out = np.zeros((times.shape[0], 1, 30))
-    ct = prob.coordinate_torques
-    if ct is not None:
-        tau = np.asarray(_user("wing_torques", ct.coordinate_torques, times), dtype=float)
-        if not np.isfinite(tau).all():
-            raise CallableError("wing_torques", "returned non-finite coordinate torques")
-        out[:, 0, :6] = tau.reshape(-1, 6)
+    out[:, 0, :6] = tau.reshape(-1, 6)
     return out
 
 

@@ -180,7 +180,7 @@ def pack_joint_torques(P: tuple, hinge_params: list, torques: Any, batch: tuple[
 
 
 @njit(cache=_CACHE, **OPTIONS)
-def _law_torques(row: Any, t: float, out: Any) -> None:
+def _coordinate_torques_at(row: Any, t: float, out: Any) -> None:
     """The coordinate torques (6) of the laws packed after a joint row (:func:`pack_joint_torques`) at ``t``,
     into ``out[:6]``: ``offset + amplitude sin(w t + phase)``, as :class:`fwmav.kinematics.Sinusoid`."""
     for i in range(6):
@@ -712,7 +712,7 @@ def adaptive_steps(mode: int, cg: bool, P: Any, tau: Any, ap: Any, elem: Any, g:
     rs, ys, sig = np.empty((k_rot, 9)), np.empty(n_vec), np.zeros((k_rot, 3))
     if control[10] == 0.0:
         if laws:
-            _law_torques(tau[0], t, kin[0])
+            _coordinate_torques_at(tau[0], t, kin[0])
         for b in range(B):
             _stages(mode, _constants(P[b if P.shape[0] > 1 else 0]), tau[b if tau.shape[0] > 1 else 0], ap, elem,
                     g, 0.0, rot[b], vec[b], A, cg, kin, K[b], L[b], zero, one, rs, ys, sig, rates, wt, wt0)
@@ -734,7 +734,7 @@ def adaptive_steps(mode: int, cg: bool, P: Any, tau: Any, ap: Any, elem: Any, g:
             d2 = 0.0
             r1, y1 = np.empty((k_rot, 9)), np.empty(n_vec)
             if laws:
-                _law_torques(tau[0], t + h0, kin[0])
+                _coordinate_torques_at(tau[0], t + h0, kin[0])
             for b in range(B):
                 sc = _scale(atol, rtol, vec[b], vec[b] + 1e-3 * span * L0[b]) if atol == 0.0 else \
                     _scale(atol, rtol, vec[b], vec[b])
@@ -765,7 +765,7 @@ def adaptive_steps(mode: int, cg: bool, P: Any, tau: Any, ap: Any, elem: Any, g:
             err = 0.0
             if laws:
                 for i in range(1, s):
-                    _law_torques(tau[0], t + Cn[i] * h, kin[i])
+                    _coordinate_torques_at(tau[0], t + Cn[i] * h, kin[i])
             for b in range(B):
                 tb = tau[b if tau.shape[0] > 1 else 0]
                 K[b, 0] = K0[b]
@@ -805,7 +805,7 @@ def adaptive_steps(mode: int, cg: bool, P: Any, tau: Any, ap: Any, elem: Any, g:
                 L0[b] = L[b, s - 1]
             else:
                 if laws:
-                    _law_torques(tau[0], t, kin[0])
+                    _coordinate_torques_at(tau[0], t, kin[0])
                 _stages(mode, _constants(P[b if P.shape[0] > 1 else 0]), tau[b if tau.shape[0] > 1 else 0], ap,
                         elem, g, 0.0, rot[b], vec[b], A, cg, kin, K[b], L[b], zero, one, rs, ys, sig, rates, wt, wt0)
                 K0[b] = K[b, 0]

@@ -47,8 +47,8 @@ from . import _rows as R_
 from . import _validation as val
 from . import kinematics as kn
 from ._jit import compiled_as, kernel
-from .dynamics import _stack, mixed_driven
-from .kinematics import _rot, angle_motion, wing_frames
+from .dynamics import _rows, _stack, mixed_driven
+from .kinematics import _rot, angle_motion, tilt_rows, wing_frames
 from .vehicle import MIRROR
 
 __all__ = ["JointLaw", "Hinge", "JointTorques", "ANGLES", "wing_motion", "angle_jacobian", "joint_state",
@@ -602,13 +602,9 @@ def _wing_rows(Q: ArrayLike, Omega: ArrayLike) -> tuple[tuple, tuple, tuple, tup
     """``Q_L, Q_R`` (9 each) and ``Omega_L, Omega_R`` (3 each) of arrays ``(..., 2, 3, 3)``, ``(..., 2, 3)`` as
     components."""
     Q, Om = np.asarray(Q, dtype=float), np.asarray(Omega, dtype=float)
-    QL, QR = (tuple(Q[..., w, i // 3, i % 3] for i in range(9)) for w in range(2))
-    OmL, OmR = (tuple(Om[..., w, i] for i in range(3)) for w in range(2))
+    QL, QR = (_rows(Q[..., w, :, :], 2) for w in range(2))
+    OmL, OmR = (_rows(Om[..., w, :], 1) for w in range(2))
     return QL, QR, OmL, OmR
-
-
-def _tilt(stroke_plane_angle: float) -> tuple:
-    return tuple(float(x) for x in _rot(1, np.asarray(stroke_plane_angle, dtype=float)).ravel())
 
 
 def joint_state(Q: ArrayLike, Omega: ArrayLike, stroke_plane_angle: float = 0.0,
@@ -619,16 +615,11 @@ def joint_state(Q: ArrayLike, Omega: ArrayLike, stroke_plane_angle: float = 0.0,
     Stroke and pitch are read in ``(-pi, pi]``, or, with ``near (..., 2, 3)``, on the branch within pi of
     ``near`` (a joint law's rest angles: so that a spring's torque does not jump where the angle wraps).
     """
-    QL, QR, OmL, OmR = _wing_rows(Q, Omega)
-    if near is None:
-        alpha = wing_angles_near(Q, stroke_plane_angle)
-        zero = (0.0, 0.0, 0.0)
-        a = tuple(alpha[..., w, k] for w in range(2) for k in range(3))
-        JL, JR = wing_frames(a[:3], zero, a[3:], zero, _IDENTITY)[4:6]
-        d = (*R_.solve_columns(*JL, OmL)[0], *R_.solve_columns(*JR, OmR)[0])
-        return alpha, _stack(d, (2, 3))
-    ref = np.asarray(near, dtype=float)
-    a, d, _, _ = joint_state_rows(QL, QR, OmL, OmR, _tilt(stroke_plane_angle),
+    from .kinematics import wing_angles
+
+    alpha = wing_angles(Q, stroke_plane_angle)  # (checks Q; as its own branch, the angles stay as they are)
+    ref = alpha if near is None else np.asarray(near, dtype=float)
+    a, d, _, _ = joint_state_rows(*_wing_rows(Q, Omega), tilt_rows(stroke_plane_angle),
                                   tuple(ref[..., w, k] for w in range(2) for k in range(3)))
     return _stack(a, (2, 3)), _stack(d, (2, 3))
 
@@ -653,7 +644,8 @@ def _joint_rows(hinge: Hinge | None, Q: ArrayLike, Omega: ArrayLike, stroke_plan
     """:func:`joint_wing_torques` of arrays: ``(all, applied only)`` as components."""
     hp = hinge_rows(hinge)
     QL, QR, OmL, OmR = _wing_rows(Q, Omega)
-    a, d, JL, JR = joint_state_rows(QL, QR, OmL, OmR, _tilt(stroke_plane_angle), [hp[8 * i + 2] for i in range(6)])
+    a, d, JL, JR = joint_state_rows(QL, QR, OmL, OmR, tilt_rows(stroke_plane_angle),
+                                  [hp[8 * i + 2] for i in range(6)])
     if applied is None:
         ap: Any = (0.0,) * 6
     else:

@@ -40,7 +40,7 @@ from numpy.typing import ArrayLike, NDArray
 from . import _rows as R_
 from . import _validation as val
 from ._jit import kernel
-from .dynamics import _stack
+from .dynamics import _rows, _stack
 from .lie import cross
 from .vehicle import MIRROR
 
@@ -472,6 +472,11 @@ def angles_of(M: tuple) -> tuple:
     return -R_.atan2(-M[1], M[4]), R_.asin(M[7]), -R_.atan2(-M[6], M[8])
 
 
+def tilt_rows(stroke_plane_angle: float) -> tuple:
+    """The stroke-plane tilt ``P = R_y(beta)`` as 9 float components (row-major), as the kernel takes it."""
+    return _rows(_rot(1, np.asarray(stroke_plane_angle, dtype=float)), 2)
+
+
 @kernel
 def wing_angle_rows(QL: tuple, QR: tuple, P: tuple) -> tuple[tuple, tuple]:
     """Both wings' angles from their rotations (9 components each; the right wing read in the mirrored
@@ -613,10 +618,8 @@ def wing_angles(Q: ArrayLike, stroke_plane_angle: float = 0.0) -> NDArray:
     Q = val.rotation_matrices("Q", Q)
     if Q.shape[-3:] != (2, 3, 3):
         raise ValueError(f"Q must have shape (..., 2, 3, 3), got {Q.shape}")
-    P = tuple(float(x) for x in _rot(1, np.asarray(val.real_scalar("stroke_plane_angle", stroke_plane_angle),
-                                                     dtype=float)).ravel())
-    QL, QR = (tuple(Q[..., w, i // 3, i % 3] for i in range(9)) for w in range(2))
-    aL, aR = wing_angle_rows(QL, QR, P)
+    QL, QR = (_rows(Q[..., w, :, :], 2) for w in range(2))
+    aL, aR = wing_angle_rows(QL, QR, tilt_rows(val.real_scalar("stroke_plane_angle", stroke_plane_angle)))
     return np.stack([_stack(aL, (3,)), _stack(aR, (3,))], axis=-2)
 
 

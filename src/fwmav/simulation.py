@@ -346,6 +346,9 @@ class _Problem:
         self.joints = not self.shape_mode and (hinge is not None or self.coordinate_torques is not None)
         source = hinge if hinge is not None else self.coordinate_torques
         self.beta = float(source.stroke_plane_angle) if self.joints else 0.0
+        from .kinematics import tilt_rows
+
+        self.P = tilt_rows(self.beta)  # the joint axes' stroke-plane tilt
 
     @property
     def mode(self) -> str:
@@ -564,9 +567,9 @@ class _MixedProblem(_Problem):
         self.nf = int(self.free.sum())
         self.beta = float(kinematics.stroke_plane_angle)
         from .joints import hinge_rows
-        from .kinematics import _rot
+        from .kinematics import tilt_rows
 
-        self.P = dyn._rows(_rot(1, np.asarray(self.beta)), 2)  # the stroke-plane tilt
+        self.P = tilt_rows(self.beta)
         self.free_flags = tuple(1.0 if f else 0.0 for f in self.free)
         self.hinge_params = hinge_rows(hinge)
         self._last: tuple[Any, Any] = (None, None)  # the last evaluation, by its (t, state) key
