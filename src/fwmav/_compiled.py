@@ -799,13 +799,13 @@ def adaptive_steps(mode: int, cg: bool, P: Any, tau: Any, ap: Any, elem: Any, g:
         vec[:] = new_vec
         t = t + h if t_bound - (t + h) > 1e-12 * h else t_bound
         n_acc += 1
+        if laws and not fsal:
+            _coordinate_torques_at(tau[0], t, kin[0])
         for b in range(B):
             if fsal:
                 K0[b] = last[b]  # the last stage is evaluated at the new point
                 L0[b] = L[b, s - 1]
             else:
-                if laws:
-                    _coordinate_torques_at(tau[0], t, kin[0])
                 _stages(mode, _constants(P[b if P.shape[0] > 1 else 0]), tau[b if tau.shape[0] > 1 else 0], ap,
                         elem, g, 0.0, rot[b], vec[b], A, cg, kin, K[b], L[b], zero, one, rs, ys, sig, rates, wt, wt0)
                 K0[b] = K[b, 0]
