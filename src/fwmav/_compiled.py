@@ -66,7 +66,32 @@ STRIP_OPTIONS: dict[str, Any] = {**OPTIONS, "error_model": "numpy"}
 _STRIP_MODULES = ("fwmav.aero.quasi_steady", "fwmav.aero.coefficients")
 
 
+def _compiled_name(fn: Any) -> str:
+    return f"{fn.__module__}.{fn.__qualname__}"
+
+
+def _unique_names(fns: Any) -> None:
+    """Refuse two different compiled functions under one module-qualified name.
+
+    numba names a compiled function ``module.qualname`` plus a counter of the process that compiled it (and its
+    argument types and flags), and the object code it caches defines every linked function as a *weak* symbol.
+    Two cached libraries compiled in different processes can give two different functions of one name the same
+    counter value; loaded into one process, the JIT linker then merges the weak definitions by name and one
+    library silently calls the other's body. That was the history-dependent wrong result of issue 20: the two
+    strip loops of :func:`_strip_sums_for` were both ``_strip_sums_for.<locals>.strip_sums``, and a shape-driven
+    loop loaded after a torque-driven one computed Dickinson's coefficients with the sin 2-alpha family's body.
+    With one name per function, a name collision can only join identical bodies (same source, by the cache key).
+    """
+    seen: dict[str, Any] = {}
+    for fn in fns:
+        other = seen.setdefault(_compiled_name(fn), fn)
+        if other is not fn:
+            raise RuntimeError(f"two compiled functions are both named {_compiled_name(fn)}: numba's cache could "
+                               "link one in place of the other; give each its own __qualname__")
+
+
 def _register() -> None:
+    _unique_names([*_jit._KERNELS, *(impl for _, impl in _jit._COMPILED_AS)])
     for fn in _jit._KERNELS:
         register_jitable(**(STRIP_OPTIONS if fn.__module__ in _STRIP_MODULES else OPTIONS))(fn)
     for py, impl in _jit._COMPILED_AS:
@@ -232,9 +257,9 @@ def _strip_sums_for(sin2: bool) -> Any:
 
     ``sin2`` is a constant of the compiled loop, so each of the two loops holds only its family's formulas
     (LLVM vectorizes the loop over the strips; with a run-time switch it if-converts and computes both).
+    Each loop gets its own ``__qualname__`` before numba sees it (:func:`_unique_names` says why).
     """
 
-    @register_jitable(**STRIP_OPTIONS)
     def strip_sums(ap: Any, elem: Any, u: tuple, ang: tuple, wind: tuple) -> tuple:
         """Force ``(F_x, F_z)`` and moment ``(m_x, m_y, m_z)`` of one wing's strips (wing frame)."""
         # the model's switches read once, before the loop
@@ -276,11 +301,13 @@ def _strip_sums_for(sin2: bool) -> Any:
                 my += couple
         return Fx_sum, Fz_sum, mx, my, mz
 
-    return strip_sums
+    strip_sums.__name__ = strip_sums.__qualname__ = f"_strip_sums_{'sin2' if sin2 else 'dickinson1999'}"
+    return register_jitable(**STRIP_OPTIONS)(strip_sums)
 
 
 _strip_sums_sin2 = _strip_sums_for(True)
 _strip_sums_dickinson = _strip_sums_for(False)
+_unique_names([_strip_sums_sin2, _strip_sums_dickinson])
 
 
 @register_jitable(**OPTIONS)
@@ -453,6 +480,7 @@ def _field_of_mode(mode, c, tau, ap, elem, g, rot, vec, kin, rates, dy, wt):  # 
     def field(mode, c, tau, ap, elem, g, rot, vec, kin, rates, dy, wt):  # noqa: ANN001, ANN202
         impl(mode, c, tau, ap, elem, g, rot, vec, kin, rates, dy, wt)
 
+    field.__name__ = field.__qualname__ = f"_field_as{impl.__name__}"  # one name per body (_unique_names)
     return field
 
 
