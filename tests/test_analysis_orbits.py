@@ -271,3 +271,61 @@ def test_full_passive_problem_recovers_the_symmetric_orbit_and_its_multipliers(b
     assert mu_full.size == 12
     for mu in floquet(o).multipliers:
         assert np.min(np.abs(mu_full - mu)) < 1e-5 * max(1.0, abs(mu)), (mu, mu_full)
+
+
+class _FailingTrials:
+    """A hover family whose first ``n_bad`` Newton trial points (and their Jacobian neighbours) fail mid-run.
+
+    A trial point is a parameter vector farther than a finite-difference step from every point seen before; its
+    wing motion turns NaN after half a period, so its one-period run raises a SimulationError (not at t = 0).
+    """
+
+    def __init__(self, family, n_bad):
+        self.family, self.n_bad = family, n_bad
+        self.seen, self.bad, self.failures = [], [], 0
+
+    def __call__(self, p):
+        p = np.asarray(p, dtype=float)
+        near = lambda q: np.max(np.abs(p - q)) < 1e-4  # noqa: E731  (a neighbour is 1e-7 x scale away)
+        if any(near(q) for q in self.bad):
+            return self._late_nan(self.family(p))
+        if self.seen and not any(near(q) for q in self.seen) and len(self.bad) < self.n_bad:
+            self.bad.append(p)
+            return self._late_nan(self.family(p))
+        self.seen.append(p)
+        return self.family(p)
+
+    def _late_nan(self, kin):
+        def motion(t):
+            Q, Om, dOm = kin(t)
+            if np.max(t) > 0.5 * T:
+                self.failures += 1
+                return Q, np.full_like(np.asarray(Om, float), np.nan), dOm
+            return Q, Om, dOm
+
+        return motion
+
+
+@pytest.mark.numpy_only
+def test_newton_backs_off_from_trials_whose_run_fails(trimmed):
+    """Acceptance 5 of issue 20: a failing trial is a failed step (the line search halves it), not an exception."""
+    fam, _ = hover_family(221.0, np.deg2rad(176.0), np.deg2rad(37.0), stroke_plane_angle=np.deg2rad(45.0))
+    flaky = _FailingTrials(fam, n_bad=1)
+    start = trimmed.params + np.array([0.03, -0.02])
+    orb = hover_orbit(FLY.vehicle, flaky, start, aero=FLY.aero, period=T, guess=_guess(), steps_per_period=120)
+    assert flaky.failures > 0 and len(flaky.bad) == 1  # the first full Newton step did fail
+    assert orb.success, orb.message
+    np.testing.assert_allclose(orb.params, trimmed.params, atol=1e-8)
+
+
+@pytest.mark.numpy_only
+def test_newton_that_cannot_recover_says_so():
+    fam, p0 = hover_family(221.0, np.deg2rad(176.0), np.deg2rad(37.0), stroke_plane_angle=np.deg2rad(45.0))
+    flaky = _FailingTrials(fam, n_bad=10**6)  # every trial point fails
+    orb = hover_orbit(FLY.vehicle, flaky, p0, aero=FLY.aero, period=T, guess=_guess(), steps_per_period=24)
+    assert not orb.success
+    assert "trial points' one-period runs failed" in orb.message
+    assert np.isfinite(orb.residual)  # the last good iterate is what is returned
+    with pytest.raises(RuntimeError, match="trial points' one-period runs failed"):
+        hover_orbit(FLY.vehicle, _FailingTrials(fam, n_bad=10**6), p0, aero=FLY.aero, period=T, guess=_guess(),
+                    steps_per_period=24, on_failure="raise")

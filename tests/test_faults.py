@@ -213,7 +213,7 @@ def test_torque_and_event_callables_are_checked():
     with pytest.raises(TypeError, match="events\\[0\\] must be callable"):
         fw.simulate(PAPER.vehicle, PAPER.initial_state, 5 * DT, DT, kinematics=PAPER.kinematics, method="rkmk45",
                     events=lambda t: 1.0)
-    with pytest.raises(ValueError, match="events\\[0\\] returned non-finite"):
+    with pytest.raises(ValueError, match="events\\[0\\] returned .*non-finite"):
         fw.simulate(PAPER.vehicle, PAPER.initial_state, 5 * DT, DT, kinematics=PAPER.kinematics, method="rkmk45",
                     events=lambda t, s: np.nan)
     with pytest.raises(ValueError, match="on_failure"):

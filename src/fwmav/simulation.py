@@ -88,7 +88,7 @@ def _checked_array(source: str, value: Any, shapes: tuple[tuple[int, ...], ...],
         want = " or ".join(str(sh) for sh in dict.fromkeys(shapes))
         raise CallableError(source, f"returned {what} of shape {a.shape}; expected {want}")
     if not np.isfinite(a).all():
-        raise CallableError(source, f"returned non-finite {what} (NaN or inf)")
+        raise CallableError(source, f"returned {what} with non-finite entries (NaN or inf)")
     return a
 
 
@@ -915,6 +915,18 @@ def simulate(vehicle: Vehicle, state0: State, duration: float, dt: float, *,
     options = dict(aero=aero, gravity=gravity, method=method, save_every=save_every, rtol=rtol, atol=atol,
                    t_eval=t_eval, events=events, first_step=first_step, on_failure=on_failure, passive=passive,
                    hinge=hinge)
+    try:
+        return _simulate_public(vehicle, state0, duration, dt, wing_torques, kinematics, executor, chunk_size,
+                                progress, options)
+    except CallableError as exc:  # the last guard: an internal type never leaves simulate
+        raise SimulationError(f"{exc.args[0]} (outside the guarded steps: no trajectory to keep)", None,
+                              source=exc.source) from (exc.__cause__ or exc)
+
+
+def _simulate_public(vehicle: Any, state0: Any, duration: Any, dt: Any, wing_torques: Any, kinematics: Any,
+                     executor: Any, chunk_size: Any, progress: Any, options: dict[str, Any]) -> Trajectory:
+    """:func:`simulate` after its options are gathered: scale-out, batch-of-one squeezing, the run."""
+    passive, hinge, aero, events = (options[k] for k in ("passive", "hinge", "aero", "events"))
     if not isinstance(progress, bool):
         raise TypeError(f"progress must be True or False, got {progress!r}")
     if executor is not None:
@@ -1163,10 +1175,10 @@ def _simulate(vehicle: Vehicle, state0: State, duration: float, dt: float, *,
                     failure, cause = f"the mass matrix became singular or the state overflowed ({exc})", exc
                 if failure is not None:
                     if te is None and saved.t[-1] != t_k:
-                        saved.keep(t_k, rots, y)
+                        _keep_last(saved, t_k, rots, y)
                     status = -1
                     message = (f"simulation failed in step {k + 1} of {n_steps} (t = {t_k:.6g} s -> {t_next:.6g} s):"
-                               f" {failure}; the trajectory up to t = {t_k:.6g} s is kept in .trajectory")
+                               f" {failure}; the trajectory up to t = {saved.t[-1]:.6g} s is kept in .trajectory")
                     traj = build()
                     if on_failure == "return":
                         return traj
@@ -1219,6 +1231,16 @@ def _keep_first(saved: _Saved, rots: NDArray, y: NDArray) -> None:
     except CallableError as exc:
         raise ValueError(f"{exc.args[0]} at t = 0 (before the first sample; nothing was computed)") \
             from (exc.__cause__ or exc)
+
+
+def _keep_last(saved: _Saved, t: float, rots: NDArray, y: NDArray) -> None:
+    """The last good state of a failed run, when it is not saved yet. Its record may evaluate the callables (the
+    actuator torques of a shape-driven run need the aerodynamic force there): if that fails too, the trajectory
+    ends at the last sample saved before, and the failure already being reported stays the one reported."""
+    try:
+        saved.keep(t, rots, y)
+    except CallableError:
+        pass
 
 
 def _feedback_steps(feedback: Any, dt: float, tab: Tableau) -> int:
@@ -1306,10 +1328,11 @@ def _simulate_adaptive(prob: _Problem, state0: State, duration: float, max_step:
                     why, cause = f"the mass matrix became singular or the state overflowed ({exc})", exc
                 if why is not None:
                     if te is None and (not saved.t or saved.t[-1] != t_prev):
-                        keep(t_prev, r_prev, y_prev)
+                        _keep_last(saved, t_prev, r_prev, y_prev)
                     status = -1
+                    kept = f"the trajectory up to t = {saved.t[-1]:.6g} s is kept" if saved.t else "nothing was kept"
                     message = (f"adaptive simulation failed after t = {t_prev:.6g} s ({solver.n_accepted} steps): "
-                               f"{why}; the trajectory up to t = {t_prev:.6g} s is kept in .trajectory")
+                               f"{why}; {kept} in .trajectory")
                     traj = build() if saved.t else None
                     if on_failure == "return" and traj is not None:
                         return traj

@@ -396,6 +396,10 @@ class _Shooting:
 SPIN_UP_BEATS = 2
 
 
+#: Halvings of the Newton step the line search of :func:`hover_orbit` tries before it gives up.
+LINE_SEARCH_HALVINGS = 12
+
+
 def _spin_up(sh: _Shooting, kinematics: Any, z_body: NDArray) -> NDArray:
     """A starting guess of the passive angles and rates at phase 0: their state after
     :data:`SPIN_UP_BEATS` wingbeats from the family's own laws (the passive dynamics, damped by the
@@ -627,22 +631,28 @@ def hover_orbit(vehicle: Vehicle, family: Callable[[NDArray], Any], p0: ArrayLik
             break
         step, *_ = np.linalg.lstsq(J, -r, rcond=None)
         norm0 = float(np.linalg.norm(r))
-        alpha, accepted = 1.0, False
-        for _ in range(12):
+        alpha, accepted, failed = 1.0, False, 0
+        for _ in range(LINE_SEARCH_HALVINGS):
             trial = u + alpha * step * scale
             try:
                 rr_new = sh.evaluate(batch(trial))
             except ValueError:  # the family refused the trial parameters (e.g. angle out of range)
-                alpha *= 0.5
-                continue
-            if np.all(np.isfinite(rr_new[0])) and np.linalg.norm(rr_new[0]) <= (1.0 - 1e-4 * alpha) * norm0:
+                rr_new = np.full_like(rr, np.inf)
+            # a trial whose run failed (SimulationError: inf rows) or whose Jacobian neighbours did is a failed
+            # step, not a point to move to: back off
+            if not np.all(np.isfinite(rr_new)):
+                failed += 1
+            elif np.linalg.norm(rr_new[0]) <= (1.0 - 1e-4 * alpha) * norm0:
                 accepted = True
                 break
             alpha *= 0.5
         nit += 1
         if not accepted:
-            message = (f"line search failed: no decrease of the residual {res:.2e} along the Newton step "
-                       "(no trim near p0, e.g. the vehicle cannot produce its weight with this family)")
+            why = (f"all {failed} trial points' one-period runs failed (a SimulationError or non-finite values), "
+                   f"down to a step of 2^-{LINE_SEARCH_HALVINGS - 1}") if failed == LINE_SEARCH_HALVINGS else \
+                ("no trim near p0, e.g. the vehicle cannot produce its weight with this family" +
+                 (f"; {failed} of the {LINE_SEARCH_HALVINGS} trial points failed to run" if failed else ""))
+            message = f"line search failed: no decrease of the residual {res:.2e} along the Newton step ({why})"
             break
         u, rr = trial, rr_new
     params, z = u[:n_p], u[n_p:]
