@@ -225,3 +225,94 @@ def test_work_is_bounded_before_it_is_done():
         fw.simulate(PAPER.vehicle, PAPER.initial_state, 1.0, 1e-11, kinematics=PAPER.kinematics)
     with pytest.raises(ValueError, match="MAX_STEPS"):
         fw.simulate(PAPER.vehicle, PAPER.initial_state, 1.0, 1e-20, kinematics=PAPER.kinematics)
+
+
+class _NthCall:
+    """Wraps a callable: its ``n``-th call (counting from 1) raises or returns NaN; counts every call."""
+
+    def __init__(self, fn, n, mode):
+        self.fn, self.n, self.mode, self.calls = fn, n, mode, 0
+
+    def __call__(self, *args):
+        self.calls += 1
+        out = self.fn(*args)
+        if self.calls == self.n:
+            if self.mode == "raise":
+                raise LookupError("injected")
+            return tuple(np.full_like(np.asarray(o, float), np.nan) for o in out) if isinstance(out, tuple) \
+                else np.full_like(np.asarray(out, float), np.nan)
+        return out
+
+
+def _event(t, state):
+    return float(np.asarray(state.x)[..., 2].max()) + 1.0  # never crosses: evaluated every step, never stops
+
+
+def _injected_runs(n, mode):
+    """(label, call wrapper, thunk running simulate) for each place a callable is evaluated: wing motion, torque
+    law, aerodynamic model, wind field and event function; fixed steps (records, dense output for t_eval) and
+    adaptive steps."""
+    dt = DT * PAPER.frequency / FLY.frequency
+    common = dict(duration=4 * dt, dt=dt)
+    fixed_dense = dict(t_eval=np.linspace(0.0, 4 * dt, 7)[1:], events=None)
+    out = []
+    kin = _NthCall(FLY.kinematics, n, mode)
+    out.append(("kinematics", kin, lambda: fw.simulate(FLY.vehicle, FLY.hover.state, kinematics=kin, aero=FLY.aero,
+                                                       save_every=2, **common)))
+    kin2 = _NthCall(FLY.kinematics, n, mode)
+    out.append(("kinematics, t_eval", kin2, lambda: fw.simulate(FLY.vehicle, FLY.hover.state, kinematics=kin2,
+                                                                aero=FLY.aero, **common, **fixed_dense)))
+    tq = _NthCall(_torque, n, mode)
+    out.append(("wing_torques, adaptive", tq, lambda: fw.simulate(PAPER.vehicle, PAPER.initial_state, 4 * DT, DT,
+                                                                  wing_torques=tq, method="rkmk45")))
+
+    class Aero:
+        def __init__(self):
+            self.generalized_force = _NthCall(FLY.aero.generalized_force, n, mode)
+
+        def added_inertia(self, vehicle):
+            return FLY.aero.added_inertia(vehicle)
+
+    aero = Aero()
+    out.append(("aero", aero.generalized_force, lambda: fw.simulate(FLY.vehicle, FLY.hover.state,
+                                                                    kinematics=FLY.kinematics, aero=aero, **common)))
+    wind = _NthCall(lambda t, x: np.zeros(np.shape(x)), n, mode)
+    windy = replace(FLY.aero, wind=wind)
+    out.append(("wind", wind, lambda: fw.simulate(FLY.vehicle, FLY.hover.state, kinematics=FLY.kinematics,
+                                                  aero=windy, **common)))
+    ev = _NthCall(_event, n, mode)
+    out.append(("events", ev, lambda: fw.simulate(FLY.vehicle, FLY.hover.state, kinematics=FLY.kinematics,
+                                                  aero=FLY.aero, events=ev, **common)))
+    return out
+
+
+@pytest.mark.numpy_only
+@pytest.mark.parametrize("mode", ["raise", "nan"])
+def test_a_fault_at_any_call_leaves_simulate_as_a_simulation_error(mode):
+    """Acceptance 4 of issue 20: a fault at the n-th evaluation of any callable, for every n a clean run makes,
+    leaves simulate as SimulationError (the user's exception chained, the trajectory so far kept) or, before the
+    first sample, ValueError; never an internal type."""
+    fw.config.jit = False
+    try:
+        totals = {}
+        for label, wrapper, run in _injected_runs(0, mode):
+            run()
+            totals[label] = wrapper.calls
+        assert min(totals.values()) >= 4, totals  # every callable is evaluated in every step
+        for label, total in totals.items():
+            for n in range(1, total + 1):
+                wrapper, run = next((w, r) for lab, w, r in _injected_runs(n, mode) if lab == label)
+                try:
+                    tr = run()
+                except fw.SimulationError as err:
+                    if mode == "raise":
+                        assert isinstance(err.__cause__, LookupError), (label, n, err)
+                    assert err.trajectory is None or len(err.trajectory) >= 1, (label, n)
+                    if err.trajectory is not None:
+                        assert np.isfinite(np.asarray(err.trajectory.states.v)).all(), (label, n)
+                except (ValueError, TypeError) as err:
+                    assert "t = 0" in str(err) or "t_eval" in str(err) or n == 1, (label, n, err)
+                else:  # a NaN the run never used (e.g. an event value past its last check) changes nothing
+                    assert mode == "nan" and tr.success, (label, n)
+    finally:
+        fw.config.jit = True

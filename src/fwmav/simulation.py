@@ -1177,10 +1177,12 @@ def _simulate(vehicle: Vehicle, state0: State, duration: float, dt: float, *,
                     if te is None and saved.t[-1] != t_k:
                         _keep_last(saved, t_k, rots, y)
                     status = -1
+                    kept = f"the trajectory up to t = {saved.t[-1]:.6g} s is kept" if saved.t else \
+                        "no t_eval time was reached, nothing was kept"
                     message = (f"simulation failed in step {k + 1} of {n_steps} (t = {t_k:.6g} s -> {t_next:.6g} s):"
-                               f" {failure}; the trajectory up to t = {saved.t[-1]:.6g} s is kept in .trajectory")
-                    traj = build()
-                    if on_failure == "return":
+                               f" {failure}; {kept} in .trajectory")
+                    traj = build() if saved.t else None
+                    if on_failure == "return" and traj is not None:
                         return traj
                     raise SimulationError(message, traj, source=source, step=k + 1, t=t_k) from cause
                 rots, y = new_rots, new_y
