@@ -228,8 +228,8 @@ def adaptive_vs_dop853(rtols: list[float]) -> list[dict]:
     from scipy.integrate import solve_ivp
 
     from fwmav import _compiled as C
+    from fwmav.testing.problems import LENGTH, tumbling_robot
     from reference import pack, state_error, unpack
-    from test_integrators import LENGTH, tumbling_robot
 
     veh, st0, _ = tumbling_robot()
     tau = np.array([[1e-4, -2e-4, 3e-4], [2e-4, 1e-4, -1e-4]])

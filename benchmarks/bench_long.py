@@ -18,7 +18,7 @@ import numpy as np
 from common import machine
 
 import fwmav as fw
-from test_integrators import tumbling_robot
+from fwmav.testing.problems import tumbling_robot
 
 
 def run(n: int, dt: float = 1e-6) -> tuple[float, float, float]:

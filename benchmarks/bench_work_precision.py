@@ -15,8 +15,8 @@ from common import ROOT, machine  # noqa: F401  (ROOT puts tests/ on the path)
 from scipy.integrate import solve_ivp
 
 import fwmav as fw
+from fwmav.testing.problems import LENGTH, tumbling_robot
 from reference import embedded_reference, pack, state_error, unpack
-from test_integrators import LENGTH, tumbling_robot
 
 
 def embedding_run(veh, st0, torque, T, method, rtol):

@@ -7,22 +7,7 @@ import pytest
 
 import fwmav as fw
 from fwmav.lie import exp_so3
-
-
-def random_rotation(rng: np.random.Generator, size: tuple[int, ...] = ()) -> np.ndarray:
-    q = rng.normal(size=size + (4,))
-    q /= np.linalg.norm(q, axis=-1, keepdims=True)
-    return fw.lie.so3_from_quaternion(q)
-
-
-def random_inertia(rng: np.random.Generator, scale: float) -> np.ndarray:
-    """Full SPD inertia obeying the triangle inequality (random principal moments, rotated)."""
-    while True:
-        lam = rng.uniform(0.2, 1.0, 3)
-        if lam.max() < lam.sum() - lam.max():
-            break
-    Rr = random_rotation(rng)
-    return scale * Rr @ np.diag(lam) @ Rr.T
+from fwmav.testing.problems import random_inertia, random_rotation
 
 
 def random_vehicle(rng: np.random.Generator, scale: float = 1.0, *, offsets: bool = True,

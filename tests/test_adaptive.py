@@ -8,8 +8,8 @@ import pytest
 
 import fwmav as fw
 from fwmav.integrators import TABLEAUS, Tableau, rkmk_stages
+from fwmav.testing.problems import LENGTH, tumbling_robot
 from reference import embedded_reference, embedded_reference_at, state_error
-from test_integrators import LENGTH, tumbling_robot
 
 DP = TABLEAUS["rkmk45"]
 

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import importlib
+import os
+import subprocess
 import sys
 from pathlib import Path
 
@@ -55,9 +57,25 @@ def test_memory_smoke():
     assert all(r["peak_MiB"] > 0 for r in rows)
 
 
-@pytest.mark.parametrize("script", sorted(p.stem for p in BENCH.glob("bench_*.py")))
-def test_every_benchmark_has_a_smoke_mode(script):
-    assert "--smoke" in (BENCH / f"{script}.py").read_text()
+@pytest.fixture(scope="module")
+def without_test_extras(tmp_path_factory):
+    """A directory that, first on PYTHONPATH, makes the test extras unimportable, as in an install without them."""
+    d = tmp_path_factory.mktemp("no_test_extras")
+    for name in ("pytest", "_pytest", "hypothesis", "pinocchio", "mujoco"):
+        (d / name).mkdir()
+        (d / name / "__init__.py").write_text(f"raise ImportError('{name} is not installed (a test extra)')\n")
+    return d
+
+
+@pytest.mark.parametrize("script", sorted(p.name for p in BENCH.glob("bench_*.py")))
+def test_every_benchmark_runs_without_the_test_extras(script, without_test_extras):
+    """Issue 20: ``python benchmarks/bench_*.py`` (here in its --smoke form) needs the package (and ``fast`` if
+    installed), never pytest or a test module; the optional engines it compares with are skipped, not required."""
+    env = {**os.environ, "PYTHONPATH": str(without_test_extras)}
+    run = subprocess.run([sys.executable, str(BENCH / script), "--smoke"], env=env, capture_output=True, text=True,
+                         timeout=600, cwd=BENCH.parent)
+    assert run.returncode == 0, run.stderr[-3000:]
+    assert run.stdout.strip(), "printed nothing"
 
 
 def test_hover_smoke(capsys):

@@ -19,7 +19,7 @@ import fwmav as fw
 from conftest import random_state, random_vehicle
 from fwmav import _jit
 from fwmav.analysis import coordinates as co
-from test_integrators import tumbling_robot
+from fwmav.testing.problems import tumbling_robot
 
 pytest.importorskip("numba")
 if _jit.backend() is None:  # FWMAV_JIT=0 or a broken numba: nothing compiled to compare

@@ -146,8 +146,8 @@ def _mismatch(kw: dict) -> str | None:
 def test_a_sequence_of_runs_of_every_mode_matches_numpy_after_each_run():
     seed = int(os.environ.get("FWMAV_HISTORY_SEED", np.random.SeedSequence().entropy % 2**32))
     names = list(CASES)
-    orders = {"forward": names, "reversed": names[::-1],
-              f"random (FWMAV_HISTORY_SEED={seed})": [names[i] for i in np.random.default_rng(seed).permutation(len(names))]}
+    shuffled = [names[i] for i in np.random.default_rng(seed).permutation(len(names))]
+    orders = {"forward": names, "reversed": names[::-1], f"random (FWMAV_HISTORY_SEED={seed})": shuffled}
     bad = []
     for label, order in orders.items():
         for i, name in enumerate(order):

@@ -7,41 +7,9 @@ import numpy as np
 import pytest
 
 import fwmav as fw
-from conftest import random_inertia, random_rotation
 from fwmav.integrators import TABLEAUS, Tableau, get_tableau, step
+from fwmav.testing.problems import LENGTH, random_inertia, random_rotation, tumbling_robot
 from reference import embedded_reference, state_error
-
-LENGTH = 0.05  # hummingbird-robot scale (5 cm)
-FREQ = 30.0  # Hz
-
-
-def robot(rng) -> fw.Vehicle:
-    mb = 1.1e-2
-    mw = 5e-4
-    wing = fw.Wing(mw, random_inertia(rng, mw * 0.03**2 * 0.2), com=[-0.004, 0.035, 0.0],
-                   hinge=[0.0, 0.014, 0.019])
-    return fw.Vehicle(fw.RigidBody(mb, random_inertia(rng, mb * 0.015**2)), wing)
-
-
-def flap_torque(amplitude: float):
-    def torque(t, state):
-        ez = np.asarray(state.Q)[..., 2, :]
-        return amplitude * np.sin(2 * np.pi * FREQ * t) * np.array([-1.0, 1.0])[:, None] * ez
-    return torque
-
-
-def tumbling_robot() -> tuple[fw.Vehicle, fw.State, object]:
-    """A tumbling robot-scale vehicle with torque-driven flapping wings: ``(vehicle, state0, torque)``.
-
-    Shared by the integrator tests, the adaptive-method tests and the work-precision benchmark.
-    """
-    rng = np.random.default_rng(7)
-    veh = robot(rng)
-    Izz = float(veh.wing.hinge_inertia[2, 2])
-    torque = flap_torque(Izz * (2 * np.pi * FREQ) ** 2 * 0.8)
-    st0 = fw.State(random_rotation(rng), [0.0, 0.0, 0.0], random_rotation(rng, (2,)),
-                   [0.5, -0.2, 1.0], [30.0, -20.0, 45.0], rng.normal(size=(2, 3)) * 150)
-    return veh, st0, torque
 
 
 @pytest.fixture(scope="module")
