@@ -398,13 +398,17 @@ def test_compiled_attack_angle_polynomial_matches_arctan():
     got = np.array([_attack_angle_float(float(a), float(b)) for a, b in zip(az, ax, strict=True)])
     assert np.all(np.abs(got - ref) <= 4 * np.spacing(np.maximum(ref, np.finfo(float).tiny)))
     assert got[-3:].tolist() == [0.0, np.pi / 2, 0.0]
-    # the coefficients: Chebyshev interpolant of arctan(sqrt z)/sqrt z on [0, tan^2(pi/8)], degree 11
+    # the coefficients are the stated construction, the degree-11 Chebyshev interpolant of arctan(sqrt z)/sqrt z
+    # on [0, tan^2(pi/8)] in the power basis. Compared as functions, not coefficient by coefficient: the
+    # Chebyshev-to-power conversion is ill-conditioned (its rounding in the last coefficients depends on the
+    # LAPACK build and the processor, 37 % on one machine), the values on [0, b] are not (z^k <= b^k damps it).
     n, b = 12, np.tan(np.pi / 8) ** 2
     s = np.cos(np.pi * (np.arange(n) + 0.5) / n)
     z = b * (s + 1) / 2
     cheb = np.polynomial.Chebyshev.fit(s, np.arctan(np.sqrt(z)) / np.sqrt(z), n - 1, domain=[-1, 1])
-    mono = np.polynomial.Chebyshev(cheb.coef, domain=[0, b]).convert(kind=np.polynomial.Polynomial).coef
-    np.testing.assert_allclose(mono, _ATAN_G, rtol=1e-9, atol=1e-12)
+    zz = np.linspace(0.0, b, 2001)
+    shipped = np.polynomial.polynomial.polyval(zz, _ATAN_G)
+    assert np.max(np.abs(shipped - cheb(2 * zz / b - 1))) <= 8 * np.finfo(float).eps
 
 
 def test_compiled_dickinson_polynomials_match_numpy():
