@@ -18,6 +18,7 @@ nav:
   - Gallery: gallery.md
   - Validation: validation.md
   - Performance: performance.md
+  - Architecture: architecture.md
   - API reference:
       - Overview: api/index.md
       - Vehicle and state: api/model.md

@@ -18,7 +18,7 @@ import numpy as np
 from common import machine
 
 import fwmav as fw
-from fwmav.simulation import _check_kinematics, _checked_array
+from fwmav._callables import _check_kinematics, _checked_array
 
 
 def per_call(fn, n: int) -> float:

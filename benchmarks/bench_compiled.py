@@ -26,7 +26,7 @@ import numpy as np
 from common import ROOT, machine, states, to_vehicle, vehicle_params
 
 import fwmav as fw
-from fwmav import _jit
+from fwmav import _accelerated, _jit
 
 REPEATS = 3
 
@@ -368,7 +368,7 @@ def main(argv: list[str] | None = None) -> dict:
     ap.add_argument("--smoke", action="store_true")
     ap.add_argument("--compile", action="store_true", help="also time cold compile and warm start (subprocesses)")
     args = ap.parse_args(argv)
-    if _jit.backend() is None:
+    if _accelerated.backend() is None:
         print(f"# compiled path unavailable: {_jit.unavailable_reason()}")
         return {}
     smoke = args.smoke

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 import fwmav as fw
+import fwmav._problem
 from fwmav.integrators import TABLEAUS, Tableau, rkmk_stages
 from fwmav.testing.problems import LENGTH, tumbling_robot
 from reference import embedded_reference, embedded_reference_at, state_error
@@ -57,7 +58,7 @@ def test_meets_tolerance_and_stays_on_so3(run, rtol):
 
 def test_error_estimate_bounds_true_local_error(run):
     veh, st0, torque, _ = run
-    prob = fw.simulation._Problem(veh, None, 9.81, None, torque, ())
+    prob = fwmav._problem._Problem(veh, None, 9.81, None, torque, ())
     rots, y = prob.pack(st0)
     for h in (1e-4, 3e-4, 1e-3):
         st = rkmk_stages(prob, 0.0, rots, y, h, DP)

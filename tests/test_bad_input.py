@@ -162,3 +162,88 @@ def test_no_other_exception_and_no_non_finite_output(x, which):
 def test_campaign_ran():
     # the hypothesis test above runs first in file order; record how much it explored
     assert CAMPAIGN["examples"] >= 400, CAMPAIGN
+
+
+# ------------------------------------------------------------------ issue 21: the last classes of the campaign
+def test_malformed_values_inside_user_objects_name_their_parameter():
+    with pytest.raises(ValueError, match="chord_fn must return numeric chords"):
+        fw.Planform.custom(0.01, lambda eta: ["x"] * len(eta))
+    with pytest.raises(TypeError, match="^cos must be"):
+        fw.kinematics.Fourier(100.0, cos=["a", 1.0])
+    with pytest.raises(ValueError, match="^sin must be"):
+        fw.kinematics.Fourier(100.0, sin=[[1.0, 2.0], [1.0]])  # ragged
+
+
+def test_a_wind_field_of_the_wrong_shape_is_named():
+    from dataclasses import replace
+
+    fly = fw.presets.drosophila()
+    aero = replace(fly.aero, wind=lambda t, x: np.zeros(2))
+    with pytest.raises(ValueError, match=r"wind\(t, x\) returned shape \(2,\)"):
+        aero.generalized_force(fly.vehicle, fly.initial_state, 0.0)
+    ok = replace(fly.aero, wind=lambda t, x: np.array([0.1, 0.0, 0.0]))  # one velocity for every point: broadcasts
+    assert np.isfinite(ok.generalized_force(fly.vehicle, fly.initial_state, 0.0)).all()
+
+
+def test_quasi_steady_needs_a_state_and_a_vehicle():
+    fly = fw.presets.drosophila()
+    with pytest.raises(TypeError, match="state must be a fwmav.State"):
+        fly.aero.generalized_force(fly.vehicle, {"v": np.zeros(3)}, 0.0)
+    with pytest.raises(TypeError, match="vehicle must be a fwmav.Vehicle"):
+        fly.aero.loads("fly", fly.initial_state, 0.0)
+
+
+def test_a_planform_must_be_a_planform():
+    w = PAPER.vehicle.wing
+    with pytest.raises(TypeError, match="planform must be a fwmav.Planform"):
+        fw.Wing(w.mass, w.inertia, w.com, w.hinge, planform={"span": 0.01})
+
+
+@pytest.mark.parametrize("t, err", [(np.nan, ValueError), (np.inf, ValueError), ("0.1", TypeError),
+                                    ([0.0, np.nan], ValueError), (None, TypeError)])
+def test_wing_motion_laws_refuse_times_that_are_not_finite_reals(t, err):
+    fly = fw.presets.drosophila()
+    for law in (fly.kinematics, fly.kinematics.wing_angles, Sinusoid(0.5, 200.0).derivatives,
+                fw.kinematics.Fourier(200.0, cos=[0.1]).derivatives):
+        with pytest.raises(err, match="^t must be"):
+            law(t)
+
+
+def test_a_negative_stroke_amplitude_is_refused():
+    with pytest.raises(ValueError, match="stroke_amplitude .* must be >= 0"):
+        hover_kinematics(200.0, -2.0, 0.6)
+    assert hover_kinematics(200.0, 0.0, 0.6)(0.0)[0].shape == (2, 3, 3)  # no stroke is a valid motion
+
+
+def test_a_float32_wing_motion_is_valid_and_checked_to_its_precision():
+    """Issue 21: float32 rotations are orthonormal only to float32's resolution (2.7e-8 here); they are accepted,
+    cast, and checked to 16 float32 units, and the run equals the float64 run to that precision."""
+    k64 = PAPER.kinematics
+    k32 = lambda t: tuple(np.asarray(a, np.float32) for a in k64(t))  # noqa: E731
+    Q32 = np.asarray(k32(0.3 * T)[0], dtype=float)
+    assert np.abs(np.swapaxes(Q32, -1, -2) @ Q32 - np.eye(3)).max() > 1e-9  # not a float64 rotation
+    a = fw.simulate(PAPER.vehicle, PAPER.initial_state, T / 4, T / 40, kinematics=k32)
+    b = fw.simulate(PAPER.vehicle, PAPER.initial_state, T / 4, T / 40, kinematics=k64)
+    assert np.abs(np.asarray(a.states.omega) - np.asarray(b.states.omega)).max() <= 1e-5 * np.abs(b.states.omega).max()
+    bad = lambda t: (np.asarray(k64(t)[0] * 1.001, np.float32), *k32(t)[1:])  # noqa: E731  (0.2 % off: refused)
+    with pytest.raises(ValueError, match="not a rotation"):
+        fw.simulate(PAPER.vehicle, PAPER.initial_state, T / 4, T / 40, kinematics=bad)
+
+
+def test_summaries_of_a_batch_with_the_presets_unbatched_wing_motion():
+    """Issue 21: report.summarize on 3 vehicles flying the preset's own (unbatched) kinematics: per-vehicle summaries,
+    each equal to the summary of that vehicle's run alone."""
+    fly = fw.presets.drosophila()
+    o = fly.hover
+    s = o.state
+    batch = fw.State(*(np.broadcast_to(np.asarray(getattr(s, k)), (3,) + np.shape(getattr(s, k)))
+                       for k in ("R", "x", "Q", "v", "omega", "Omega")))
+    batch = fw.State(batch.R, batch.x, batch.Q, batch.v + np.array([[0.0, 0, 0], [0.02, 0, 0], [0, 0, 0.02]]),
+                     batch.omega, batch.Omega)
+    tb = fw.simulate(fly.vehicle, batch, o.period, o.period / 40, kinematics=o.kinematics, aero=fly.aero)
+    per = fw.report.summarize(tb, o.kinematics, fly.frequency)
+    assert len(per) == 3
+    one = fw.simulate(fly.vehicle, batch[2], o.period, o.period / 40, kinematics=o.kinematics, aero=fly.aero)
+    alone = fw.report.summarize(one, o.kinematics, fly.frequency)
+    assert abs(per[2].lift_to_weight - alone.lift_to_weight) <= 1e-12
+    assert abs(per[0].lift_to_weight - per[2].lift_to_weight) > 1e-4  # the vehicles differ, and so do their rows

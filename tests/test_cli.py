@@ -134,9 +134,25 @@ def test_every_cli_error_is_one_line_with_exit_code_2(argv, words, capsys):
     assert err.startswith("fwmav: error:") and words in err and err.count("\n") == 1
 
 
-def test_coarse_steps_warn(capsys):
-    assert main(["simulate", "--wingbeats", "1", "--steps-per-beat", "10"]) == 0
-    assert "too coarse" in capsys.readouterr().err
+@pytest.mark.parametrize("extra", [[], ["--vacuum"], ["--mode", "torque"]])
+def test_coarse_steps_say_the_summary_is_not_converged(extra, capsys, tmp_path):
+    """Issue 21: 1 step per wingbeat printed its figures as if they were accurate. The summary now says they are
+    not converged, in every mode, and the JSON summary carries the warning."""
+    js = tmp_path / "s.json"
+    assert main(["simulate", "--wingbeats", "1", "--steps-per-beat", "1", "--json", str(js), *extra]) == 0
+    out = capsys.readouterr().out
+    assert "do not resolve the wing motion" in out and "not converged" in out
+    import json
+
+    assert "not converged" in json.loads(js.read_text())["warning"]
+    assert main(["simulate", "--wingbeats", "1", "--steps-per-beat", "60"]) == 0
+    assert "not converged" not in capsys.readouterr().out
+
+
+def test_a_run_shorter_than_a_wingbeat_prints_no_cycle_average(capsys):
+    assert main(["simulate", "--wingbeats", "0.5", "--steps-per-beat", "60"]) == 0
+    out = capsys.readouterr().out
+    assert "shorter than one wingbeat" in out and "over the first wingbeat" not in out
 
 
 def test_info_names_the_path_and_simulate_reports_it(capsys):

@@ -17,12 +17,12 @@ import pytest
 
 import fwmav as fw
 from conftest import random_state, random_vehicle
-from fwmav import _jit
+from fwmav import _accelerated, _jit
 from fwmav.analysis import coordinates as co
 from fwmav.testing.problems import tumbling_robot
 
 pytest.importorskip("numba")
-if _jit.backend() is None:  # FWMAV_JIT=0 or a broken numba: nothing compiled to compare
+if _accelerated.backend() is None:  # FWMAV_JIT=0 or a broken numba: nothing compiled to compare
     pytest.skip(f"compiled path unavailable: {_jit.unavailable_reason()}", allow_module_level=True)
 
 import numba  # noqa: E402

@@ -26,12 +26,12 @@ import numpy as np
 import pytest
 
 import fwmav as fw
-from fwmav import _jit
+from fwmav import _accelerated, _jit
 from fwmav.analysis.orbits import StackedKinematics
 from fwmav.kinematics import Sinusoid, hover_family
 
 pytest.importorskip("numba")
-if _jit.backend() is None:
+if _accelerated.backend() is None:
     pytest.skip(f"compiled path unavailable: {_jit.unavailable_reason()}", allow_module_level=True)
 
 from fwmav import _compiled as C  # noqa: E402

@@ -56,10 +56,27 @@ def test_process_pool_is_bit_identical(serial64):
     assert tr.metadata["chunks"] == 3 and tr.vehicle is veh
     from fwmav import _accelerated
 
-    if _accelerated.PARALLEL_USED:  # the serial run used numba's OpenMP threads: a forking pool is refused
+    if _accelerated.fork_unsafe():  # the serial run used numba's GNU OpenMP layer: a forking pool is refused
         with ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("fork")) as ex:
             with pytest.raises(ValueError, match="forkserver"):
                 fw.simulate(veh, stb, o.period, o.period / 60, kinematics=o.kinematics, executor=ex)
+
+
+def test_the_default_process_pool_works_after_a_compiled_batch(serial64):
+    """Issue 21: ``ProcessPoolExecutor()`` as everyone writes it (Linux: fork) after the compiled parallel loop ran in
+    this process: with the fast extra's TBB layer the children live and the result is the serial run's, bits and
+    all. (On numba's GNU OpenMP layer forking is impossible; simulate then refuses with the mend, tested above.)"""
+    from fwmav import _accelerated
+
+    fly, o, veh, stb, serial = serial64
+    if _accelerated.fork_unsafe():
+        pytest.skip(f"no fork-safe threading layer here: {_accelerated.fork_unsafe()}")
+    with ProcessPoolExecutor(max_workers=2) as ex:
+        tr = fw.simulate(veh, stb, o.period, o.period / 60, kinematics=o.kinematics, aero=fly.aero, executor=ex,
+                         chunk_size=32)
+    _assert_bit_identical(tr, serial)
+    if _accelerated.PARALLEL_USED:
+        assert _accelerated.backend().threading_layer() == "tbb"
 
 
 def test_torque_driven_chunks_with_batched_torques_and_kinematics_batch():

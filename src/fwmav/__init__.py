@@ -7,7 +7,9 @@ integrators, and pluggable aerodynamics.
 """
 
 from . import aero, analysis, dynamics, integrators, io, joints, kinematics, lie, plot, presets, report, testing
-from ._jit import config, info
+from ._accelerated import info
+from ._jit import config
+from ._version import __version__
 from .dynamics import (
     accelerations,
     energy,
@@ -23,8 +25,6 @@ from .planform import Planform
 from .simulation import SimulationError, Trajectory, simulate
 from .state import State
 from .vehicle import RigidBody, Vehicle, Wing
-
-__version__ = "0.1.0"
 
 __all__ = [
     "RigidBody",

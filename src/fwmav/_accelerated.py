@@ -22,13 +22,22 @@ failure and reports it exactly as it always does.
 
 from __future__ import annotations
 
+import ctypes
 import math
+import os
+import sys
+from importlib.metadata import PackageNotFoundError, version
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from . import _jit
+from ._callables import CallableError, _check_rotations, _user, rotation_tolerance
+from ._version import __version__
+from .aero import coefficients as co
+from .aero.quasi_steady import QuasiSteady
+from .joints import hinge_rows, hinge_wing_torques
 
 #: Whether this process has run numba's parallel (OpenMP) loop: a forked child would then abort.
 PARALLEL_USED = False
@@ -39,6 +48,130 @@ CHUNK_BYTES = 32 * 2**20
 #: ~1 s for 2**18 vehicle-steps in vacuum, a few seconds with aerodynamics).
 CHUNK_STEPS = 8192
 CHUNK_VEHICLE_STEPS = 2**18
+
+
+# --------------------------------------------------------------------------- the backend
+
+
+_backend: Any = None
+
+
+def backend() -> Any:
+    """The compiled backend module, loading it on first use; ``None`` if it is unavailable.
+
+    (Importing :mod:`fwmav._compiled` imports numba: the one import of the package's own modules made inside a
+    function, because its target needs the optional ``fast`` extra.)
+    """
+    global _backend
+    if _jit.unavailable_reason() is not None:
+        return None
+    if _backend is None:
+        _preload_tbb()
+        try:
+            from . import _compiled
+        except ImportError as exc:  # numba present but broken (e.g. a numpy it does not support)
+            _jit._backend_error = f"numba could not be imported ({exc})"
+            return None
+        _backend = _compiled
+    return _backend
+
+
+def _preload_tbb() -> None:
+    """Make the TBB wheel of the ``fast`` extra visible to numba, so that its batches run on the TBB threading layer.
+
+    numba picks TBB, then OpenMP, then its own workqueue. GNU OpenMP is not fork-safe (numba aborts a forked child of
+    a process that used it: ``ProcessPoolExecutor()`` with Linux's default ``fork`` start method would die) and the
+    workqueue is not thread-safe (two threads of a ``ThreadPoolExecutor`` launching batches would abort); TBB is
+    both. The ``tbb`` wheel installs ``libtbb.so.12`` into the environment's ``lib/``, which is not on the loader's
+    path, so numba would not find it: it is loaded here (RTLD_GLOBAL) before numba looks. Nothing happens when the
+    user chose a layer (``NUMBA_THREADING_LAYER``) or the library is absent.
+    """
+    if os.environ.get("NUMBA_THREADING_LAYER") or not sys.platform.startswith("linux"):
+        return
+    for prefix in dict.fromkeys((sys.prefix, sys.base_prefix)):
+        lib = os.path.join(prefix, "lib", "libtbb.so.12")
+        if os.path.exists(lib):
+            try:
+                ctypes.CDLL(lib, mode=ctypes.RTLD_GLOBAL)
+            except OSError:  # a broken install: numba falls back to OpenMP or its workqueue
+                pass
+            return
+
+
+#: What a first compile of each mode costs on the project's 2-core machine (docs/performance.md, cold compile).
+COMPILE_SECONDS = "20-35 s"
+_announced: set[tuple[str, str]] = set()
+
+
+def announce_compile(entry: Any, mode: Any, what: str) -> None:
+    """Say on stderr, before a run, that it compiles ``what`` once (and how long that takes) when the loop is neither
+    compiled in this process nor in numba's cache; once per loop and mode in a process."""
+    key = (getattr(entry, "__name__", str(entry)), str(mode.dtype))
+    if key in _announced or not _backend.will_compile(entry, mode):
+        return
+    _announced.add(key)
+    print(f"fwmav: compiling the {what} loops for the compiled path, once: about {COMPILE_SECONDS} on 2 cores; "
+          f"they are cached in {_jit.cache_dir()} and later runs and sessions load them in about a second",
+          file=sys.stderr, flush=True)
+
+
+def fork_unsafe() -> str | None:
+    """Why a forked child of this process would abort (``None`` if forking is safe): numba's GNU OpenMP threading
+    layer, once a parallel batch ran on it."""
+    if not PARALLEL_USED or _backend is None:
+        return None
+    layer = _backend.threading_layer()
+    return None if layer != "omp" else "this process has run the compiled parallel loop on numba's OpenMP threading " \
+        "layer (GNU OpenMP aborts in a forked child; install the tbb package, part of the fast extra, for a " \
+        "fork-safe layer)"
+
+
+def loaded() -> bool:
+    """Whether the compiled backend has been loaded in this process."""
+    return _backend is not None
+
+
+def cached_loops() -> int:
+    """How many compiled loop variants (a mode and argument types each) numba's cache holds for this kernel."""
+    d = _jit.cache_dir()
+    return sum(1 for _ in d.rglob("*.nbc")) if d.is_dir() else 0
+
+
+def info() -> dict[str, Any]:
+    """What fwmav runs on: versions, and which path ``simulate`` takes and why.
+
+    Returns
+    -------
+    dict
+        ``version``, ``python``, ``numpy``, ``numba`` (version or ``None``),
+        ``jit`` (the setting), ``path`` (``"compiled"`` or ``"numpy"``: what a
+        run of built-in objects takes), ``reason`` (why not compiled, or
+        ``None``), ``loaded`` (whether the compiled loops are built in this
+        process), ``cache_dir``, ``cache_warm`` (whether the cache holds compiled
+        loops for this kernel source: a first run then loads them in about a
+        second instead of compiling for 20-35 s) and ``cached_loops`` (how many).
+    """
+    numba_version = None
+    if _jit.numba_installed():
+        try:
+            numba_version = version("numba")
+        except PackageNotFoundError:  # pragma: no cover - metadata missing
+            numba_version = "unknown"
+    reason = _jit.unavailable_reason()
+    n = cached_loops() if numba_version else 0
+    return {
+        "version": __version__,
+        "python": sys.version.split()[0],
+        "numpy": np.__version__,
+        "numba": numba_version,
+        "jit": _jit.config.jit,
+        "path": "numpy" if reason else "compiled",
+        "reason": reason,
+        "loaded": loaded(),
+        "cache_dir": str(_jit.cache_dir()) if numba_version else None,
+        "cache_warm": n > 0,
+        "cached_loops": n,
+    }
 
 
 def plan(prob: Any, adaptive: bool, t_eval: Any = None, events: Any = None) -> tuple[Any, str | None]:
@@ -60,7 +193,7 @@ def plan(prob: Any, adaptive: bool, t_eval: Any = None, events: Any = None) -> t
                       "for Constant and Sinusoid laws only")
     if t_eval is not None or events:
         return None, "t_eval and events use the dense output of the NumPy solver"
-    be = _jit.backend()
+    be = backend()
     if be is None:
         return None, _jit.unavailable_reason()
     return be, None
@@ -70,8 +203,6 @@ def compilable_aero(aero: Any) -> str | None:
     """Why ``aero`` cannot run compiled (``None`` if it can): only built-in models, laws and constant wind."""
     if aero is None:
         return None
-    from .aero import coefficients as co
-    from .aero.quasi_steady import QuasiSteady
 
     if type(aero) is not QuasiSteady:
         return f"the aerodynamic model {type(aero).__name__} is user code"
@@ -95,7 +226,6 @@ class _Packed:
         if prob.mode == "mixed":  # the joint row takes the torques' place
             self.tau = be.pack_joints(prob.free_flags, prob.P, prob.hinge_params, prob.batch)
         elif prob.joints:  # the joint row, then the constant torques
-            from .joints import hinge_rows
 
             const = None if prob.torques is None or callable(prob.torques) else np.broadcast_to(
                 np.asarray(prob.torques, dtype=float), prob.batch + (2, 3))
@@ -110,6 +240,10 @@ class _Packed:
                                                         "mixed": be.MODE_MIXED}[prob.mode]
         self.ap, self.elem = be.pack_aero(prob.aero, prob.vehicle)
         self.A, self.b, self.c, self.e, self.cg = be.pack_tableau(tab)
+
+
+#: Names of the modes by their marker's value (``fwmav._compiled.MODE_*``), for messages.
+_MODE_NAMES = {0: "torque-driven", 1: "shape-driven", 2: "mixed-mode", 3: "torque-driven (joint laws)"}
 
 
 def _to_rows(prob: Any, rots: NDArray, y: NDArray) -> tuple[NDArray, NDArray]:
@@ -135,7 +269,6 @@ def _tabulate(prob: Any, times: NDArray) -> NDArray:
 
     Raises ``fwmav.simulation.CallableError`` (bad output) or any exception of the callable.
     """
-    from .simulation import CallableError, _check_rotations, _user
 
     kin = prob.kin
     batch = prob.batch
@@ -143,6 +276,7 @@ def _tabulate(prob: Any, times: NDArray) -> NDArray:
     if callable(tab):
         Q, Om, dOm = _user("kinematics", tab, times)
         m = times.shape[0]
+        tol = rotation_tolerance(Q)
         try:
             Q = np.asarray(Q, dtype=float)
             Om, dOm = np.asarray(Om, dtype=float), np.asarray(dOm, dtype=float)
@@ -154,7 +288,7 @@ def _tabulate(prob: Any, times: NDArray) -> NDArray:
             raise CallableError("kinematics", f"tabulate(t) returned bad output ({exc})") from exc
         if not (np.isfinite(Q).all() and np.isfinite(Om).all() and np.isfinite(dOm).all()):
             raise CallableError("kinematics", "returned non-finite values")
-        _check_rotations(Q)
+        _check_rotations(Q, tol)
     else:
         outs = [prob.kinematics(float(t)) for t in times]  # checked, and cached like the NumPy path
         shapes = {o[0].shape for o in outs}
@@ -170,7 +304,6 @@ def _tabulate(prob: Any, times: NDArray) -> NDArray:
 def _tabulate_angles(prob: Any, times: NDArray) -> NDArray:
     """Mixed mode: the prescribed angle laws at ``times`` as rows ``(m, 1 or B, 30)`` (the first 18: wing, angle,
     derivative)."""
-    from .simulation import CallableError, _user
 
     arr = np.asarray(_user("kinematics", prob.flapping.wing_angles, times), dtype=float)
     m = times.shape[0]
@@ -186,7 +319,6 @@ def _tabulate_angles(prob: Any, times: NDArray) -> NDArray:
 def _tabulate_torques(prob: Any, times: NDArray) -> NDArray:
     """Torque-driven with a :class:`fwmav.joints.JointTorques`: its coordinate torques at ``times`` as rows
     ``(m, 1, 30)`` (the first 6)."""
-    from .simulation import CallableError, _user
 
     tau = np.asarray(_user("wing_torques", prob.coordinate_torques.coordinate_torques, times), dtype=float)
     if not np.isfinite(tau).all():
@@ -206,13 +338,14 @@ def run_fixed(be: Any, prob: Any, tab: Any, rots: NDArray, y: NDArray, dt: float
     Stops early (leaving the rest to the NumPy loop) at a failing step, or at a chunk whose wing motion
     cannot be tabulated.
     """
-    from .simulation import CallableError, _user
 
     pk = _Packed(be, prob, tab)
     rot, vec = _to_rows(prob, rots, y)
     B, k_rot, n_vec = rot.shape[0], rot.shape[1], vec.shape[1]
     s = tab.stages
     steps_of = be.fixed_steps_parallel if B > 1 and be.threads() > 1 else be.fixed_steps
+    announce_compile(steps_of, pk.mode, _MODE_NAMES[int(pk.mode)] + (" (batch, parallel)" if B > 1 and
+                                                                     steps_of is be.fixed_steps_parallel else ""))
     if steps_of is be.fixed_steps_parallel:
         global PARALLEL_USED
         PARALLEL_USED = True
@@ -326,7 +459,6 @@ def _applied(prob: Any, t: NDArray, r: NDArray, v: NDArray) -> NDArray | None:
     ct = prob.coordinate_torques
     if ct is None:
         return None
-    from .joints import hinge_wing_torques
 
     m, b = t.shape[0], prob.batch
     Q = np.moveaxis(r[:, 1:].reshape((m, 2, 3, 3) + b), (1, 2, 3), (-3, -2, -1))
@@ -355,6 +487,7 @@ def run_adaptive(be: Any, prob: Any, tab: Any, rots: NDArray, y: NDArray, durati
     pk = _Packed(be, prob, tab)
     rot, vec = _to_rows(prob, rots, y)
     B, k_rot, n_vec = rot.shape[0], rot.shape[1], vec.shape[1]
+    announce_compile(be.adaptive_steps, pk.mode, "adaptive " + _MODE_NAMES[int(pk.mode)])
     control = np.array([0.0, duration, first_step or 0.0, max_step, rtol, atol, 0, 0, 0, 0, 0, 0], dtype=float)
     K0, L0 = np.zeros((B, k_rot, 3)), np.zeros((B, n_vec))
     while True:

@@ -3,7 +3,7 @@
 Importing this module imports numba, registers every kernel function with
 ``numba.extending.register_jitable`` (so the dynamics, Lie and strip formulas
 compile from the very source the NumPy path runs) and defines the compiled
-entry points. It is imported lazily, by :func:`fwmav._jit.backend`, never by
+entry points. It is imported lazily, by :func:`fwmav._accelerated.backend`, never by
 ``import fwmav``.
 
 Data layout: one vehicle per row. Rotations ``(B, k, 9)`` (row-major
@@ -123,6 +123,27 @@ INLINE = "always"
 
 
 # --------------------------------------------------------------------------- packing (Python side)
+
+
+def will_compile(entry: Any, mode: Any) -> bool:
+    """Whether calling ``entry`` (a compiled entry point) in ``mode`` compiles it: not compiled in this process yet
+    and not in numba's cache (read from the cache's index; an unreadable index counts as a miss)."""
+    mode_type = numba.typeof(mode)
+    if any(sig[0] == mode_type for sig in entry.signatures):
+        return False
+    try:
+        index = entry._cache._cache_file._load_index()  # {(argument types, target key): file}
+        return not any(key[0][0] == mode_type for key in index)
+    except Exception:  # noqa: BLE001  (numba's cache internals: any failure means "not known to be cached")
+        return True
+
+
+def threading_layer() -> str:
+    """The threading layer numba runs batches on (``tbb``, ``omp`` or ``workqueue``; ``none`` before the first)."""
+    try:
+        return str(numba.threading_layer())
+    except ValueError:  # no parallel loop has run yet
+        return "none"
 
 
 def threads() -> int:

@@ -9,7 +9,8 @@ imported, every recorded function is registered with
 ``numba.extending.register_jitable`` and the compiled loops of
 ``fwmav._compiled`` are built from them: the same source, compiled. Without
 numba, or with ``FWMAV_JIT=0`` (or ``fwmav.config.jit = False``), nothing is
-imported and the NumPy path runs as before.
+imported and the NumPy path runs as before. Loading the backend is the driver's
+(:func:`fwmav._accelerated.backend`): this module, which every kernel module imports, imports none of them.
 
 Where a function must behave differently once compiled (it dispatches on
 "float or array" at run time, which numba does not), :func:`compiled_as` names
@@ -24,13 +25,15 @@ package version and a hash of every kernel source file
 
 from __future__ import annotations
 
+import hashlib
 import importlib.util
 import os
-import sys
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, TypeVar
+
+from ._version import __version__
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -95,7 +98,7 @@ class Config:
 
 config = Config(jit=_env_enabled()[0])
 
-_backend: Any = None
+#: Why numba could not be imported although installed (set by :func:`fwmav._accelerated.backend`), or None.
 _backend_error: str | None = None
 
 
@@ -116,39 +119,15 @@ def unavailable_reason() -> str | None:
     return None
 
 
-def backend() -> Any:
-    """The compiled backend module, loading it on first use; ``None`` if it is unavailable."""
-    global _backend, _backend_error
-    if unavailable_reason() is not None:
-        return None
-    if _backend is None:
-        try:
-            from . import _compiled
-        except ImportError as exc:  # numba present but broken (e.g. a numpy it does not support)
-            _backend_error = f"numba could not be imported ({exc})"
-            return None
-        _backend = _compiled
-    return _backend
-
-
-def loaded() -> bool:
-    """Whether the compiled backend has been loaded in this process."""
-    return _backend is not None
-
-
 def kernel_sources() -> list[Path]:
     """The source files of the kernel and of the compiled loops (what the cache key hashes)."""
-    import fwmav
-
-    root = Path(fwmav.__file__).parent
+    root = Path(__file__).parent
     names = sorted(_MODULES | {"fwmav._compiled", "fwmav._jit"})
     return [root.joinpath(*n.split(".")[1:]).with_suffix(".py") for n in names]
 
 
 def source_hash() -> str:
     """SHA-256 (first 16 hex digits) of the kernel sources, in a fixed order."""
-    import hashlib
-
     h = hashlib.sha256()
     for p in kernel_sources():
         h.update(p.name.encode())
@@ -161,46 +140,6 @@ def cache_dir() -> Path:
 
     ``FWMAV_CACHE_DIR`` overrides the base (default ``$XDG_CACHE_HOME`` or ``~/.cache``).
     """
-    from . import __version__
-
     base = os.environ.get("FWMAV_CACHE_DIR") or os.path.join(
         os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache"), "fwmav")
     return Path(base) / f"{__version__}-{source_hash()}"
-
-
-def info() -> dict[str, Any]:
-    """What fwmav runs on: versions, and which path ``simulate`` takes and why.
-
-    Returns
-    -------
-    dict
-        ``version``, ``python``, ``numpy``, ``numba`` (version or ``None``),
-        ``jit`` (the setting), ``path`` (``"compiled"`` or ``"numpy"``: what a
-        run of built-in objects takes), ``reason`` (why not compiled, or
-        ``None``), ``loaded`` (whether the compiled loops are built in this
-        process) and ``cache_dir``.
-    """
-    import numpy as np
-
-    from . import __version__
-
-    numba_version = None
-    if numba_installed():
-        try:
-            from importlib.metadata import version
-
-            numba_version = version("numba")
-        except Exception:  # pragma: no cover - metadata missing
-            numba_version = "unknown"
-    reason = unavailable_reason()
-    return {
-        "version": __version__,
-        "python": sys.version.split()[0],
-        "numpy": np.__version__,
-        "numba": numba_version,
-        "jit": config.jit,
-        "path": "numpy" if reason else "compiled",
-        "reason": reason,
-        "loaded": loaded(),
-        "cache_dir": str(cache_dir()) if numba_version else None,
-    }

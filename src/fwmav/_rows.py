@@ -18,6 +18,7 @@ import math
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ._jit import compiled_as, kernel
 
@@ -280,3 +281,21 @@ def solve_spd(A: list, b: list) -> list:
             s = s - L[k * n + i] * x[k]
         x[i] = s / L[i * n + i]
     return x
+
+
+# --------------------------------------------------------------------------- arrays <-> components (NumPy side)
+
+
+def components(a: NDArray, tail: int) -> tuple:
+    """Components of ``a (..., *tail_shape)`` over its last ``tail`` axes (views; floats if no batch)."""
+    a = np.asarray(a, dtype=float)
+    if a.ndim == tail:
+        return tuple(a.ravel().tolist())
+    flat = a.reshape(a.shape[: a.ndim - tail] + (-1,))
+    return tuple(flat[..., j] for j in range(flat.shape[-1]))
+
+
+def stack(comps: list | tuple, tail: tuple[int, ...]) -> NDArray:
+    """Components back to an array ``(..., *tail)``."""
+    out = np.stack(np.broadcast_arrays(*(np.asarray(x, dtype=float) for x in comps)), axis=-1)
+    return out.reshape(out.shape[:-1] + tail)

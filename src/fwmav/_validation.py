@@ -18,7 +18,10 @@ def _real(name: str, value: object, what: str) -> NDArray:
     """``value`` as a float array; strings, None, complex and boolean values are refused (TypeError)."""
     if isinstance(value, (str, bytes, bool, np.bool_)) or value is None:
         raise TypeError(f"{name} must be {what}, got {type(value).__name__}")
-    raw = np.asarray(value)
+    try:
+        raw = np.asarray(value)
+    except (TypeError, ValueError) as exc:  # e.g. a ragged list
+        raise ValueError(f"{name} must be {what} ({exc})") from None
     if raw.dtype.kind == "c":
         raise TypeError(f"{name} must be real, got complex values")
     if raw.dtype.kind == "b":
@@ -111,3 +114,7 @@ def flag(name: str, value: object) -> bool:
     if isinstance(value, (bool, np.bool_)):
         return bool(value)
     raise TypeError(f"{name} must be True or False, got {value!r}")
+
+
+#: ``numpy.trapezoid`` (numpy >= 2.0; ``numpy.trapz`` before, the same rule): the declared floor is numpy 1.24.
+trapezoid = getattr(np, "trapezoid", None) or np.trapz  # noqa: NPY201

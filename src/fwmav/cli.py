@@ -9,9 +9,15 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from . import _jit, presets
+from . import __version__, _accelerated, presets
+from . import _validation as val
+from ._archive import _jsonable
+from .analysis import averaged_model, controllability, floquet, hover_controller
+from .analysis.coordinates import perturbed
 from .integrators import TABLEAUS
-from .joints import JointTorques
+from .joints import JointTorques, joint_state, rest_angles, wing_motion
+from .kinematics import Sinusoid
+from .plot import animate, stability, trajectory
 from .report import motion, pitch_response, summarize
 from .simulation import SimulationError, Trajectory, simulate
 from .state import State
@@ -31,7 +37,6 @@ def energy_balance(traj: Trajectory) -> tuple[float, float]:
     E = traj.energy()
     power = np.sum(traj.wing_torques * np.asarray(traj.states.Omega), axis=(-2, -1))
     if traj.hinge is not None:
-        from .joints import joint_state, rest_angles
 
         # the angles' rates from the wing rates, exact at every sample (J^{-1} Omega)
         alpha, rate = joint_state(traj.states.Q, traj.states.Omega, traj.hinge.stroke_plane_angle,
@@ -40,14 +45,13 @@ def energy_balance(traj: Trajectory) -> tuple[float, float]:
         power = power + np.sum((h.torques(alpha, rate) - h.torques(alpha, 0 * rate)) * rate, axis=(-2, -1))
     if len(traj) < 2:
         return float(E[-1] - E[0]), 0.0
-    work = float(simpson(power, x=traj.t)) if len(traj) > 2 else float(np.trapezoid(power, traj.t))
+    work = float(simpson(power, x=traj.t)) if len(traj) > 2 else float(val.trapezoid(power, traj.t))
     return float(E[-1] - E[0]), work
 
 
 def _stroke_actuator(preset: presets.Preset, amplitude: float) -> JointTorques:
     """A sinusoidal torque on each wing's stroke angle, ``amplitude cos(2 pi f t)`` (a generalized force on
     the stroke coordinate: the wing-frame joint torque ``J^{-T} (tau, 0, 0)``)."""
-    from .kinematics import Sinusoid
 
     return JointTorques(stroke=Sinusoid(amplitude, preset.frequency, phase=np.pi / 2),
                         stroke_plane_angle=preset.hinge.stroke_plane_angle)
@@ -58,7 +62,6 @@ def _torque_mode_start(preset: presets.Preset) -> tuple[np.ndarray, float]:
     and the stroke torque amplitude that drives the preset's stroke amplitude in vacuum,
     ``|k - I w^2| Phi / 2`` (``I`` the wing's inertia about the stroke axis, ``k`` the stroke spring; floored at
     ``0.2 I w^2 Phi / 2`` for a spring tuned to resonance, where the air alone limits the amplitude)."""
-    from .joints import wing_motion
 
     law = preset.kinematics.left
     phi = law.stroke.derivatives(np.array(0.0))[0]
@@ -99,7 +102,6 @@ def parse_perturbation(text: str) -> dict[str, float]:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from . import __version__
 
     p = argparse.ArgumentParser(prog="fwmav", description="Flapping-wing vehicle flight dynamics.")
     p.add_argument("--version", action="version", version=f"fwmav {__version__}")
@@ -172,7 +174,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _info() -> int:
-    i = _jit.info()
+    i = _accelerated.info()
     path = i["path"] + ("" if i["reason"] is None else f" path: {i['reason']}")
     print(f"fwmav {i['version']}: Python {i['python']}, NumPy {i['numpy']}, numba {i['numba'] or 'not installed'}")
     print(f"  simulate runs on the {path}" + (" path" if i["reason"] is None else ""))
@@ -234,7 +236,7 @@ def _check_plot_path(path: str | None, option: str = "plot") -> None:
 
 
 #: Fewer steps per wingbeat than this do not converge the cycle averages (50 gave the same lift/weight as
-#: 200 and 800 for the Drosophila preset); the CLI warns below it.
+#: 200 and 800 for the Drosophila preset); below it the CLI's summary says its figures are not converged.
 MIN_STEPS_PER_BEAT = 50
 
 
@@ -253,9 +255,6 @@ def _run(args: argparse.Namespace) -> int:
         raise CliError("--control flies the trimmed hover orbit: it needs --mode shape, "
                          "aerodynamics and no --published")
     steps = args.steps_per_beat or (orbit.steps_per_period if orbit is not None else 200)
-    if steps < MIN_STEPS_PER_BEAT and not args.vacuum and pre.aero is not None:
-        print(f"fwmav: warning: {steps} steps per wingbeat is too coarse for converged cycle averages "
-              f"(use >= {MIN_STEPS_PER_BEAT})", file=sys.stderr)
     duration = args.wingbeats / f
     dt = 1.0 / (f * steps)
     kin = pre.kinematics if orbit is None else orbit.kinematics
@@ -264,7 +263,6 @@ def _run(args: argparse.Namespace) -> int:
     if orbit is not None:
         state0 = orbit.state
     if offsets:
-        from .analysis.coordinates import perturbed
 
         state0 = perturbed(state0, **offsets)
     kwargs: dict = {}
@@ -272,12 +270,10 @@ def _run(args: argparse.Namespace) -> int:
     if args.mode == "shape":
         kwargs["kinematics"] = kin
         if args.control:
-            from .analysis import hover_controller
 
             ctrl = hover_controller(orbit, design=args.design)
             kwargs["kinematics"] = ctrl
     else:
-        from .joints import wing_motion
 
         alpha0, amp = _torque_mode_start(pre)
         amp = amp if args.torque is None else args.torque
@@ -331,6 +327,14 @@ def _run(args: argparse.Namespace) -> int:
     print(f"  duration {duration:.6g} s = {args.wingbeats:g} wingbeats at {f:g} Hz; "
           f"{steps_text}; run time {wall:.2f} s on the {traj.path} path"
           + (f": {traj.path_reason}" if traj.path_reason else ""))
+    if traj.method != "rkmk45" and steps < MIN_STEPS_PER_BEAT:
+        print(f"  warning: {steps} steps per wingbeat do not resolve the wing motion (a 4th-order method needs "
+              f"~{MIN_STEPS_PER_BEAT} or more for the wingbeat averages to mean what they say): the figures below "
+              f"are not converged; use --steps-per-beat {MIN_STEPS_PER_BEAT} or more")
+        report.update(warning=f"{steps} steps per wingbeat: not converged")
+    if aero is not None and args.wingbeats < 1:
+        print(f"  no cycle averages: the run ({args.wingbeats:g} wingbeats) is shorter than one wingbeat")
+        report.update(warning="shorter than one wingbeat: no cycle averages")
     if aero is not None and args.mode == "shape" and args.wingbeats >= 1:
         summ = summarize(traj, None if ctrl else kin, f, gravity=args.gravity if args.gravity > 0 else 9.81)
         print(f"  cycle-averaged lift/weight = {summ.first_cycle_lift_to_weight:.3f} over the first "
@@ -348,7 +352,10 @@ def _run(args: argparse.Namespace) -> int:
                        if k not in ("final_position", "displacement", "drift", "attitude_change", "max_rotation",
                                     "tumbled")})
     else:
-        if args.mode == "torque" and aero is not None and args.wingbeats >= 1:
+        if args.mode == "torque" and aero is not None and args.wingbeats >= 1 and len(traj) < 3:
+            print(f"  no cycle averages: {len(traj)} saved samples (the wing accelerations are differenced from "
+                  "the samples, which needs 3 or more)")
+        elif args.mode == "torque" and aero is not None and args.wingbeats >= 1:
             summ = summarize(traj, None, f, gravity=args.gravity if args.gravity > 0 else 9.81)
             print(f"  cycle-averaged lift/weight = {summ.lift_to_weight:.3f} over all {summ.cycles} wingbeats "
                   f"({summ.first_cycle_lift_to_weight:.3f} over the first)")
@@ -391,7 +398,6 @@ def _run(args: argparse.Namespace) -> int:
         print(f"  final attitude error: {np.rad2deg(att[-1]):.4f} deg")
         report.update(max_orbit_distance=float(np.max(dist)), final_attitude_error=float(att[-1]))
         if ctrl is None:
-            from .analysis import floquet
 
             worst = floquet(orbit).mode_info[0]
             if not worst.stable:
@@ -403,13 +409,11 @@ def _run(args: argparse.Namespace) -> int:
                                                                                    worst.exponent.imag],
                               doubling_time=worst.time_to_double)
     if args.plot:
-        from .plot import trajectory
 
         trajectory(traj, args.plot, frequency=f, title=f"fwmav: {pre.name}, {args.mode}-driven, {medium}",
                    gravity=args.gravity if args.gravity > 0 else 9.81)
         print(f"  figure written to {args.plot}")
     if args.animate:
-        from .plot import animate
 
         out = animate(traj, args.animate, title=f"fwmav: {pre.name}")
         print(f"  animation written to {out}")
@@ -419,7 +423,6 @@ def _run(args: argparse.Namespace) -> int:
     if args.json:
         import json
 
-        from .io import _jsonable
 
         with open(args.json, "w") as fh:
             json.dump(_jsonable(report), fh, indent=2)
@@ -428,7 +431,6 @@ def _run(args: argparse.Namespace) -> int:
 
 
 def _hover(args: argparse.Namespace) -> int:
-    from .analysis import averaged_model, controllability, floquet, hover_controller
 
     pre = presets.get_preset(args.preset)
     t0 = time.perf_counter()
@@ -458,7 +460,6 @@ def _hover(args: argparse.Namespace) -> int:
           f" ({'controllable' if c.controllable else 'not controllable'}), condition {c.condition:.3g}; "
           f"closed-loop LQR multipliers |mu| <= {np.max(np.abs(ctrl.closed_loop_multipliers)):.4f}")
     if args.plot:
-        from .plot import stability
 
         stability(fl, lin, args.plot, title=f"fwmav hover: {pre.name}", pitch=orbit.mean_pitch)
         print(f"  figure written to {args.plot}")

@@ -24,6 +24,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from .dynamics import accelerations, shape_driven_accelerations
+from .joints import hinge_wing_torques
+from .kinematics import tabulate
 from .lie import exp_so3, log_so3, right_jacobian_inv_apply
 from .state import State
 
@@ -70,7 +73,6 @@ def state_rates(traj: Any) -> dict[str, NDArray]:
     accelerations ``v_dot``, ``omega_dot``, ``Omega_dot`` from the model (torque-driven and mixed mode: the
     saved joint torques plus the hinge's; shape-driven: ``Omega_dot`` from the run's kinematics, or finite
     differences of the saved ``Omega`` for state-feedback kinematics or a loaded run without kinematics)."""
-    from .dynamics import accelerations, shape_driven_accelerations
 
     st, t = traj.states, np.asarray(traj.t)
     R, v = np.asarray(st.R), np.asarray(st.v)
@@ -80,7 +82,6 @@ def state_rates(traj: Any) -> dict[str, NDArray]:
     if traj.mode == "shape":
         kin = traj.kinematics
         if kin is not None and callable(kin) and not hasattr(kin, "plan"):
-            from .kinematics import tabulate
 
             Od = np.broadcast_to(np.asarray(tabulate(kin, t)[2]), np.shape(st.Omega))
         else:
@@ -96,7 +97,6 @@ def state_rates(traj: Any) -> dict[str, NDArray]:
         return {"xdot": xdot, "v": acc[..., :3], "omega": acc[..., 3:6], "Omega": np.asarray(Od)}
     tau = np.asarray(traj.wing_torques)
     if traj.hinge is not None:  # (torque-driven and mixed runs: the joint laws act besides the actuators)
-        from .joints import hinge_wing_torques
 
         tau = tau + hinge_wing_torques(traj.hinge, st.Q, st.Omega, traj.hinge.stroke_plane_angle)
     if timed:

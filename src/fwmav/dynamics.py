@@ -47,6 +47,7 @@ from numpy.typing import ArrayLike, NDArray
 from . import _rows as R_
 from . import _validation as val
 from ._jit import kernel
+from ._rows import components, stack
 from .lie import cross, hat
 from .state import State
 from .vehicle import Vehicle
@@ -131,15 +132,6 @@ def wing_inertia(vehicle: Vehicle, aero: Any = None) -> Inertia:
 # contiguous elementwise operation per term.
 
 
-def _rows(a: NDArray, tail: int) -> tuple:
-    """Components of ``a (..., *tail_shape)`` over its last ``tail`` axes (views; floats if no batch)."""
-    a = np.asarray(a, dtype=float)
-    if a.ndim == tail:
-        return tuple(a.ravel().tolist())
-    flat = a.reshape(a.shape[: a.ndim - tail] + (-1,))
-    return tuple(flat[..., j] for j in range(flat.shape[-1]))
-
-
 class WingRows(NamedTuple):
     """One wing's constants as components (floats, or arrays of the parameter batch shape).
 
@@ -172,13 +164,13 @@ def constants(vehicle: Vehicle, inertia: Inertia) -> Constants:
     p = vehicle.arrays
     G = inertia.G
     left, right = (
-        WingRows(_rows(G[..., i, :3, :3], 2), _rows(G[..., i, :3, 3:], 2), _rows(G[..., i, 3:, :3], 2),
-                 _rows(G[..., i, 3:, 3:], 2), _rows(inertia.G22_inv[..., i, :, :], 2),
-                 _rows(inertia.K[..., i, :, :], 2), _rows(inertia.G_art[..., i, :, :], 2),
-                 _rows(p.hinge[..., i, :], 1), _rows(p.wing_com[..., i, :], 1),
-                 _rows(p.wing_mass[..., i, None], 1)[0])
+        WingRows(components(G[..., i, :3, :3], 2), components(G[..., i, :3, 3:], 2), components(G[..., i, 3:, :3], 2),
+                 components(G[..., i, 3:, 3:], 2), components(inertia.G22_inv[..., i, :, :], 2),
+                 components(inertia.K[..., i, :, :], 2), components(inertia.G_art[..., i, :, :], 2),
+                 components(p.hinge[..., i, :], 1), components(p.wing_com[..., i, :], 1),
+                 components(p.wing_mass[..., i, None], 1)[0])
         for i in range(2))
-    return Constants(_rows(p.body_mass[..., None], 1)[0], _rows(p.body_inertia, 2), left, right)
+    return Constants(components(p.body_mass[..., None], 1)[0], components(p.body_inertia, 2), left, right)
 
 
 # Each function below is one term of docs/theory.md ("Newton-Euler (Kirchhoff) evaluation" and
@@ -395,25 +387,19 @@ ZERO6 = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 # --------------------------------------------------------------------------- array front end
 
 
-def _stack(comps: list | tuple, tail: tuple[int, ...]) -> NDArray:
-    """Components back to an array ``(..., *tail)``."""
-    out = np.stack(np.broadcast_arrays(*(np.asarray(x, dtype=float) for x in comps)), axis=-1)
-    return out.reshape(out.shape[:-1] + tail)
-
-
 def _state_rows(state: State) -> tuple[tuple, tuple, tuple, tuple, tuple]:
     """``Q2, v, omega, Omega2, Gamma`` of a State as components."""
     Q, Om = np.asarray(state.Q), np.asarray(state.Omega)
-    Q2 = tuple(_rows(Q[..., i, :, :], 2) for i in range(2))
-    Om2 = tuple(_rows(Om[..., i, :], 1) for i in range(2))
-    return Q2, _rows(state.v, 1), _rows(state.omega, 1), Om2, _rows(np.asarray(state.R)[..., 2, :], 1)
+    Q2 = tuple(components(Q[..., i, :, :], 2) for i in range(2))
+    Om2 = tuple(components(Om[..., i, :], 1) for i in range(2))
+    return Q2, components(state.v, 1), components(state.omega, 1), Om2, components(np.asarray(state.R)[..., 2, :], 1)
 
 
 def twist_to_wings(vehicle: Vehicle, Q: NDArray, a0: NDArray) -> NDArray:
     """``A_i a0``: a torso twist (or acceleration) ``(..., 6)`` in each wing frame at the hinge, ``(..., 2, 6)``."""
-    a, Q, hinge = _rows(a0, 1), np.asarray(Q), vehicle.arrays.hinge
-    out = [wing_twist(_rows(hinge[..., i, :], 1), _rows(Q[..., i, :, :], 2), a[:3], a[3:]) for i in range(2)]
-    return np.stack(np.broadcast_arrays(*(_stack(lin + ang, (6,)) for lin, ang in out)), axis=-2)
+    a, Q, hinge = components(a0, 1), np.asarray(Q), vehicle.arrays.hinge
+    out = [wing_twist(components(hinge[..., i, :], 1), components(Q[..., i, :, :], 2), a[:3], a[3:]) for i in range(2)]
+    return np.stack(np.broadcast_arrays(*(stack(lin + ang, (6,)) for lin, ang in out)), axis=-2)
 
 
 def transmit(vehicle: Vehicle, Q: NDArray, wrench: NDArray) -> NDArray:
@@ -426,12 +412,12 @@ def transmit(vehicle: Vehicle, Q: NDArray, wrench: NDArray) -> NDArray:
 def _torso_inertia(vehicle: Vehicle, inertia: Inertia, Q: NDArray, articulated: bool) -> NDArray:
     """``M00`` (or the articulated torso inertia), ``(..., 6, 6)``."""
     Q = np.asarray(Q)
-    A, B, C = torso_matrix(constants(vehicle, inertia), _rows(Q[..., 0, :, :], 2), _rows(Q[..., 1, :, :], 2),
+    A, B, C = torso_matrix(constants(vehicle, inertia), components(Q[..., 0, :, :], 2), components(Q[..., 1, :, :], 2),
                            articulated)
     Bt = R_.transpose(B)
     full = [blk[3 * (i % 3) + j] for i, (left, right) in enumerate([(A, B)] * 3 + [(Bt, C)] * 3)
             for blk, j in [(left, 0), (left, 1), (left, 2), (right, 0), (right, 1), (right, 2)]]
-    return _stack(full, (6, 6))
+    return stack(full, (6, 6))
 
 
 # --------------------------------------------------------------------------- checks
@@ -481,8 +467,8 @@ def external_forces(vehicle: Vehicle, state: State, generalized_force: ArrayLike
 
 def _force_rows(f0: NDArray | float, fw: NDArray | float) -> tuple[tuple, tuple]:
     """Components of the torso ``(..., 6)`` and wing ``(..., 2, 3)`` forces (zeros for a scalar zero)."""
-    f0r = ZERO6 if np.ndim(f0) == 0 else _rows(np.asarray(f0), 1)
-    fwr = ZERO6 if np.ndim(fw) == 0 else _rows(np.asarray(fw), 2)
+    f0r = ZERO6 if np.ndim(f0) == 0 else components(np.asarray(f0), 1)
+    fwr = ZERO6 if np.ndim(fw) == 0 else components(np.asarray(fw), 2)
     return f0r, fwr
 
 
@@ -569,7 +555,7 @@ def accelerations(vehicle: Vehicle, state: State, wing_torques: ArrayLike | None
     c = constants(vehicle, wing_inertia(vehicle, aero))
     Q2, v, om, Om2, Gamma = _state_rows(state)
     f0r, fwr = _force_rows(f0, fw)
-    return _stack(torque_driven(c, Q2[0], Q2[1], v, om, Om2[0], Om2[1], Gamma, g, f0r, fwr), (12,))
+    return stack(torque_driven(c, Q2[0], Q2[1], v, om, Om2[0], Om2[1], Gamma, g, f0r, fwr), (12,))
 
 
 def shape_driven_accelerations(vehicle: Vehicle, state: State, Omega_dot: ArrayLike,
@@ -599,9 +585,9 @@ def shape_driven_accelerations(vehicle: Vehicle, state: State, Omega_dot: ArrayL
     c = constants(vehicle, wing_inertia(vehicle, aero))
     Q2, v, om, Om2, Gamma = _state_rows(state)
     f0r, fwr = _force_rows(f0, fw)
-    dOm2 = tuple(_rows(Od[..., i, :], 1) for i in range(2))
+    dOm2 = tuple(components(Od[..., i, :], 1) for i in range(2))
     out = shape_driven(c, Q2[0], Q2[1], v, om, Om2[0], Om2[1], dOm2[0], dOm2[1], Gamma, g, f0r, fwr)
-    return _stack(out[:6], (6,)), _stack(out[6:], (2, 3))
+    return stack(out[:6], (6,)), stack(out[6:], (2, 3))
 
 
 def _wing_twists(vehicle: Vehicle, state: State) -> NDArray:

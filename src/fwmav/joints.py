@@ -47,8 +47,19 @@ from . import _rows as R_
 from . import _validation as val
 from . import kinematics as kn
 from ._jit import compiled_as, kernel
-from .dynamics import _rows, _stack, mixed_driven
-from .kinematics import _rot, angle_motion, tilt_rows, wing_frames
+from ._rows import components, stack
+from .dynamics import (
+    _check_state,
+    _check_vehicle,
+    _force_rows,
+    _gravity,
+    _state_rows,
+    constants,
+    external_forces,
+    mixed_driven,
+    wing_inertia,
+)
+from .kinematics import Constant, Sinusoid, _as_angle, _rot, angle_motion, tilt_rows, wing_angles, wing_frames
 from .vehicle import MIRROR
 
 __all__ = ["JointLaw", "Hinge", "JointTorques", "ANGLES", "wing_motion", "angle_jacobian", "joint_state",
@@ -89,7 +100,7 @@ def angle_jacobian(alpha: ArrayLike) -> NDArray:
     JL, JR = wing_frames(a[:3], zero, a[3:], zero, _IDENTITY)[4:6]
     out = []
     for J in (JL, JR):  # columns -> rows of J^T, then transposed
-        rows = _stack(J[0] + J[1] + J[2], (3, 3))  # (the columns, as the rows of J^T)
+        rows = stack(J[0] + J[1] + J[2], (3, 3))  # (the columns, as the rows of J^T)
         out.append(np.swapaxes(np.broadcast_to(rows, alpha.shape[:-2] + (3, 3)), -1, -2))
     return np.stack(out, axis=-3)
 
@@ -98,7 +109,6 @@ def wing_angles_near(Q: ArrayLike, stroke_plane_angle: float = 0.0, near: ArrayL
     """Wing angles ``(..., 2, 3)`` of wing rotations (:func:`fwmav.kinematics.wing_angles`), stroke and pitch in
     ``(-pi, pi]`` or, with ``near``, on the branch within pi of ``near`` (a joint law's rest angles: so that a
     spring's torque and energy do not jump where an angle wraps)."""
-    from .kinematics import wing_angles
 
     alpha = wing_angles(Q, stroke_plane_angle)
     if near is None:
@@ -324,7 +334,6 @@ class JointTorques:
     stroke_plane_angle: float = 0.0
 
     def __post_init__(self) -> None:
-        from .kinematics import _as_angle
 
         object.__setattr__(self, "stroke_plane_angle", val.real_scalar("stroke_plane_angle",
                                                                        self.stroke_plane_angle))
@@ -351,7 +360,6 @@ class JointTorques:
         """The laws as the compiled adaptive loop evaluates them, 5 numbers per coordinate (left wing first):
         ``(0, value, 0, 0, 0)`` for a constant, ``(1, offset, amplitude, 2 pi f, phase)`` for a sinusoid;
         ``None`` if another law is among them (the run then takes the NumPy path)."""
-        from .kinematics import Constant, Sinusoid
 
         other = self if self.right is None else self.right
         out: list[float] = []
@@ -515,17 +523,6 @@ def mixed_accelerations(vehicle: Any, state: Any, alpha: ArrayLike, alpha_dot: A
     actuator : ndarray (..., 2, 3)
         Torques the actuators must apply on the prescribed angles (N m; 0 on the passive ones).
     """
-    from .dynamics import (
-        _check_state,
-        _check_vehicle,
-        _force_rows,
-        _gravity,
-        _rows,
-        _state_rows,
-        constants,
-        external_forces,
-        wing_inertia,
-    )
 
     vehicle, state = _check_vehicle(vehicle), _check_state(state)
     g = _gravity(gravity)
@@ -534,7 +531,7 @@ def mixed_accelerations(vehicle: Any, state: Any, alpha: ArrayLike, alpha_dot: A
         raise ValueError(f"passive must be 3 booleans (stroke, deviation, pitch), got shape {free.shape}")
     if not free.any() or free.all():
         raise ValueError("passive must mark one or two of the three angles")
-    a6, d6, dd6 = (_rows(np.asarray(x, dtype=float).reshape(np.shape(x)[:-2] + (6,)), 1)
+    a6, d6, dd6 = (components(np.asarray(x, dtype=float).reshape(np.shape(x)[:-2] + (6,)), 1)
                    for x in (alpha, alpha_dot, alpha_ddot))
     f0, fw = external_forces(vehicle, state, generalized_force, aero, t)
     c = constants(vehicle, wing_inertia(vehicle, aero))
@@ -543,7 +540,7 @@ def mixed_accelerations(vehicle: Any, state: Any, alpha: ArrayLike, alpha_dot: A
     f0r, fwr = _force_rows(f0, fw)
     a0, acc, act, _ = mixed_rows(c, QL, QR, OmL, OmR, JL, JR, kL, kR, v, om, Gamma, g, f0r, fwr, a6, d6, dd6,
                                  tuple(float(x) for x in free), hinge_rows(hinge))
-    return _stack(a0, (6,)), _stack(acc, (2, 3)), _stack(act, (2, 3))
+    return stack(a0, (6,)), stack(acc, (2, 3)), stack(act, (2, 3))
 
 
 @kernel
@@ -602,8 +599,8 @@ def _wing_rows(Q: ArrayLike, Omega: ArrayLike) -> tuple[tuple, tuple, tuple, tup
     """``Q_L, Q_R`` (9 each) and ``Omega_L, Omega_R`` (3 each) of arrays ``(..., 2, 3, 3)``, ``(..., 2, 3)`` as
     components."""
     Q, Om = np.asarray(Q, dtype=float), np.asarray(Omega, dtype=float)
-    QL, QR = (_rows(Q[..., w, :, :], 2) for w in range(2))
-    OmL, OmR = (_rows(Om[..., w, :], 1) for w in range(2))
+    QL, QR = (components(Q[..., w, :, :], 2) for w in range(2))
+    OmL, OmR = (components(Om[..., w, :], 1) for w in range(2))
     return QL, QR, OmL, OmR
 
 
@@ -615,13 +612,12 @@ def joint_state(Q: ArrayLike, Omega: ArrayLike, stroke_plane_angle: float = 0.0,
     Stroke and pitch are read in ``(-pi, pi]``, or, with ``near (..., 2, 3)``, on the branch within pi of
     ``near`` (a joint law's rest angles: so that a spring's torque does not jump where the angle wraps).
     """
-    from .kinematics import wing_angles
 
     alpha = wing_angles(Q, stroke_plane_angle)  # (checks Q; as its own branch, the angles stay as they are)
     ref = alpha if near is None else np.asarray(near, dtype=float)
     a, d, _, _ = joint_state_rows(*_wing_rows(Q, Omega), tilt_rows(stroke_plane_angle),
                                   tuple(ref[..., w, k] for w in range(2) for k in range(3)))
-    return _stack(a, (2, 3)), _stack(d, (2, 3))
+    return stack(a, (2, 3)), stack(d, (2, 3))
 
 
 def rest_angles(hinge: Hinge) -> NDArray:
@@ -636,7 +632,7 @@ def hinge_wing_torques(hinge: Hinge | None, Q: ArrayLike, Omega: ArrayLike, stro
     """The hinge's torques (plus coordinate torques ``applied (..., 2, 3)``, if given) as wing-frame joint
     torques ``(..., 2, 3)`` (the dual of ``Omega``): ``tau_w = J^{-T} tau_alpha`` at the wing angles and rates of
     ``Q``, ``Omega`` (:func:`joint_wing_torques`)."""
-    return _stack(_joint_rows(hinge, Q, Omega, stroke_plane_angle, applied)[0], (2, 3))
+    return stack(_joint_rows(hinge, Q, Omega, stroke_plane_angle, applied)[0], (2, 3))
 
 
 def _joint_rows(hinge: Hinge | None, Q: ArrayLike, Omega: ArrayLike, stroke_plane_angle: float,

@@ -40,7 +40,7 @@ from numpy.typing import ArrayLike, NDArray
 from . import _rows as R_
 from . import _validation as val
 from ._jit import kernel
-from .dynamics import _rows, _stack
+from ._rows import components, stack
 from .lie import cross
 from .vehicle import MIRROR
 
@@ -56,6 +56,11 @@ class AngleFunction(Protocol):
     def derivatives(self, t: NDArray) -> tuple[NDArray, NDArray, NDArray]: ...
 
 
+def _times(t: ArrayLike) -> NDArray:
+    """Times of a wing-motion law: real and finite (a NaN or a string is refused, naming ``t``)."""
+    return val.real_array("t", t)
+
+
 @dataclass(frozen=True)
 class Constant:
     """A constant angle (rad)."""
@@ -66,7 +71,7 @@ class Constant:
         object.__setattr__(self, "value", val.real_scalar("value", self.value))
 
     def derivatives(self, t: NDArray) -> tuple[NDArray, NDArray, NDArray]:
-        t = np.asarray(t, dtype=float)
+        t = _times(t)
         z = np.zeros_like(t)
         return z + self.value, z, z
 
@@ -102,7 +107,7 @@ class Sinusoid:
 
 def _phase(frequency: float, phase: float, t: NDArray) -> tuple[NDArray, float]:
     w = 2.0 * np.pi * frequency
-    return w * np.asarray(t, dtype=float) + phase, w
+    return w * _times(t) + phase, w
 
 
 def _sine(offset: float, A: float, w: float, s: NDArray, c: NDArray) -> tuple[NDArray, NDArray, NDArray]:
@@ -140,13 +145,13 @@ class Fourier:
     def __post_init__(self) -> None:
         _check_freq(self)
         for k in ("cos", "sin"):
-            arr = val.real_array(k, np.atleast_1d(np.asarray(getattr(self, k), dtype=float)))
+            arr = np.atleast_1d(val.real_array(k, getattr(self, k)))
             if arr.ndim != 1:
                 raise ValueError(f"{k} must be a 1-d sequence of coefficients")
             object.__setattr__(self, k, tuple(float(a) for a in arr))
 
     def derivatives(self, t: NDArray) -> tuple[NDArray, NDArray, NDArray]:
-        t = np.asarray(t, dtype=float)
+        t = _times(t)
         f = np.full_like(t, self.offset)
         d1 = np.zeros_like(t)
         d2 = np.zeros_like(t)
@@ -291,7 +296,7 @@ class SplitCycle:
 
     def derivatives(self, t: NDArray) -> tuple[NDArray, NDArray, NDArray]:
         T = 1.0 / self.frequency
-        tau = np.mod(np.asarray(t, dtype=float) + self.phase / (2.0 * np.pi * self.frequency), T)
+        tau = np.mod(_times(t) + self.phase / (2.0 * np.pi * self.frequency), T)
         sg, A = self.downstroke_fraction, self.amplitude
         down = tau < sg * T
         T1, T2 = sg * T, (1.0 - sg) * T
@@ -349,7 +354,7 @@ class Blend:
         object.__setattr__(self, "duration", w)
 
     def derivatives(self, t: NDArray) -> tuple[NDArray, NDArray, NDArray]:
-        t = np.asarray(t, dtype=float)
+        t = _times(t)
         a, da, dda = self.before.derivatives(t)
         b, db, ddb = self.after.derivatives(t)
         w = self.duration
@@ -406,7 +411,7 @@ class WingAngles:
 
     def left(self, t: ArrayLike) -> tuple[NDArray, NDArray, NDArray]:
         """Left-wing rotation (without stroke-plane tilt), ``Omega`` and ``Omega_dot``."""
-        t = np.asarray(t, dtype=float)
+        t = _times(t)
         phi, theta, psi = self.angles(t)
         return angle_motion(phi, theta, psi)
 
@@ -474,7 +479,7 @@ def angles_of(M: tuple) -> tuple:
 
 def tilt_rows(stroke_plane_angle: float) -> tuple:
     """The stroke-plane tilt ``P = R_y(beta)`` as 9 float components (row-major), as the kernel takes it."""
-    return _rows(_rot(1, np.asarray(stroke_plane_angle, dtype=float)), 2)
+    return components(_rot(1, np.asarray(stroke_plane_angle, dtype=float)), 2)
 
 
 @kernel
@@ -494,7 +499,7 @@ def angle_motion(phi: NDArray, theta: NDArray, psi: NDArray) -> tuple[NDArray, N
     (p, dp, ddp), (t, dt, ddt), (s, ds, dds) = (np.asarray(x, dtype=float) for x in (phi, theta, psi))
     Q, J1, J2, J3, Omega, kappa = angle_frame(p, t, s, dp, dt, ds)
     Omega_dot = R_.add(R_.add(R_.add(R_.scale(ddp, J1), R_.scale(ddt, J2)), R_.scale(dds, J3)), kappa)
-    return _stack(Q, (3, 3)), _stack(Omega, (3,)), _stack(Omega_dot, (3,))
+    return stack(Q, (3, 3)), stack(Omega, (3,)), stack(Omega_dot, (3,))
 
 
 @dataclass(frozen=True)
@@ -551,7 +556,7 @@ class Flapping:
                         stroke_plane_angle=self.stroke_plane_angle)
 
     def __call__(self, t: ArrayLike) -> tuple[NDArray, NDArray, NDArray]:
-        t = np.asarray(t, dtype=float)
+        t = _times(t)
         QL, OL, dOL = self.left.left(t)
         if self.right is None:
             QR, OR, dOR = QL, OL, dOL
@@ -569,7 +574,7 @@ class Flapping:
 
         The compiled path of :func:`fwmav.simulate` tabulates a chunk of stage times this way.
         """
-        return self(np.asarray(t, dtype=float))
+        return self(_times(t))
 
     def wing_angles(self, t: ArrayLike) -> NDArray:
         """The angle laws of both wings at ``t``: ``(*t.shape, 2, 3, 3)`` = wing (left, right), angle
@@ -578,7 +583,7 @@ class Flapping:
         The right wing's angles are those of its law in the mirrored convention (``left`` when ``right`` is
         None); mixed-mode runs (:mod:`fwmav.joints`) prescribe the wing angles from these.
         """
-        t = np.asarray(t, dtype=float)
+        t = _times(t)
         laws = (self.left, self.right or self.left)
         # WingAngles.angles: 3 angles of (3 derivatives, *t.shape) -> (*t.shape, 3 angles, 3 derivatives)
         per_wing = [np.moveaxis(np.stack(law.angles(t)), (0, 1), (-2, -1)) for law in laws]
@@ -591,7 +596,7 @@ def tabulate(kinematics: Callable, t: ArrayLike) -> tuple[NDArray, NDArray, NDAr
     Uses ``kinematics.tabulate(t)`` when the object has it (the built-in laws, stacked batches: one
     vectorized call), else one call ``kinematics(t_i)`` per time (the contract of :func:`fwmav.simulate`).
     """
-    t = np.atleast_1d(np.asarray(t, dtype=float))
+    t = np.atleast_1d(_times(t))
     if callable(getattr(kinematics, "tabulate", None)):
         return kinematics.tabulate(t)
     outs = [kinematics(float(tt)) for tt in t]
@@ -618,9 +623,9 @@ def wing_angles(Q: ArrayLike, stroke_plane_angle: float = 0.0) -> NDArray:
     Q = val.rotation_matrices("Q", Q)
     if Q.shape[-3:] != (2, 3, 3):
         raise ValueError(f"Q must have shape (..., 2, 3, 3), got {Q.shape}")
-    QL, QR = (_rows(Q[..., w, :, :], 2) for w in range(2))
+    QL, QR = (components(Q[..., w, :, :], 2) for w in range(2))
     aL, aR = wing_angle_rows(QL, QR, tilt_rows(val.real_scalar("stroke_plane_angle", stroke_plane_angle)))
-    return np.stack([_stack(aL, (3,)), _stack(aR, (3,))], axis=-2)
+    return np.stack([stack(aL, (3,)), stack(aR, (3,))], axis=-2)
 
 
 def _hover_wing(f: float, Phi: float, a_down: float, a_up: float, K: float, C: float,
@@ -706,6 +711,8 @@ def hover_kinematics(frequency: float, stroke_amplitude: float, angle_of_attack:
     if f <= 0:
         raise ValueError(f"frequency must be > 0, got {f}")
     Phi = val.real_scalar("stroke_amplitude", stroke_amplitude)
+    if Phi < 0:
+        raise ValueError(f"stroke_amplitude (peak to peak) must be >= 0, got {Phi}")
     a = val.real_scalar("angle_of_attack", angle_of_attack)
     if not 0.0 < a <= np.pi / 2:
         raise ValueError(f"angle_of_attack must be in (0, pi/2], got {a}")

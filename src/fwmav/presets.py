@@ -19,11 +19,14 @@ from typing import Any
 
 import numpy as np
 
+from ._display import html_table
 from .aero import QuasiSteady
+from .analysis.orbits import hover_orbit, orbit_from_parameters
 from .joints import Hinge, JointLaw
-from .kinematics import Flapping, Sinusoid, WingAngles, hover_kinematics
+from .kinematics import Flapping, HoverFamily, Sinusoid, WingAngles, hover_kinematics
 from .lie import exp_so3
 from .planform import Planform
+from .state import State
 from .vehicle import RigidBody, Vehicle, Wing
 
 __all__ = ["Preset", "paper", "drosophila", "manduca", "hummingbird_robot", "robobee", "bumblebee",
@@ -78,7 +81,6 @@ class Preset:
                 f"{len(self.sources)} cited values)")
 
     def _repr_html_(self) -> str:
-        from ._display import html_table
 
         aero = repr(self.aero) if self.aero is not None else "vacuum"
         rows = [("description", self.description), ("frequency", f"{self.frequency:g} Hz"),
@@ -108,8 +110,6 @@ class Preset:
         """
         if self.aero is None:
             return None
-        from .analysis.orbits import orbit_from_parameters
-        from .kinematics import HoverFamily
 
         data = _hover_data().get(self.name)
         if data is None:
@@ -125,9 +125,6 @@ class Preset:
         The published wing motion with :data:`HOVER_FREE` free, :data:`HOVER_STEPS` steps per period,
         starting at rest at the hover attitude (wings at the motion's phase 0).
         """
-        from .analysis.orbits import hover_orbit
-        from .kinematics import HoverFamily
-        from .state import State
 
         fam = HoverFamily.from_kinematics(self.kinematics, HOVER_FREE)
         Q0, Om0, _ = self.kinematics(0.0)
@@ -140,7 +137,6 @@ class Preset:
         """The state at phase 0 on :attr:`hover` (a :class:`fwmav.State`), or at rest without aerodynamics."""
         if self.hover is not None:
             return self.hover.state
-        from .state import State
 
         Q0, Om0, _ = self.kinematics(0.0)
         return State(self.initial_attitude, np.zeros(3), Q0, np.zeros(3), np.zeros(3), Om0)

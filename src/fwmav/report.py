@@ -11,8 +11,14 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
+from . import _validation as val
+from .attitude import unwrapped_attitude_angles
 from .dynamics import shape_driven_accelerations
+from .joints import joint_state, rest_angles
+from .kinematics import tabulate
 from .simulation import Trajectory
+from .state import State
+from .testing import rotation_angle
 
 __all__ = ["FlightSummary", "summarize", "motion", "aero_loads", "wing_accelerations", "pitch_response", "cycle_mean",
            "tethered_loads"]
@@ -29,7 +35,7 @@ def cycle_mean(t: NDArray, values: NDArray, period: float) -> NDArray:
     start = t[-1] - n_cycles * period
     mask = t >= start - 1e-12 * period
     tt = t[mask]
-    return np.trapezoid(values[mask], tt, axis=0) / (tt[-1] - tt[0])
+    return val.trapezoid(values[mask], tt, axis=0) / (tt[-1] - tt[0])
 
 
 @dataclass
@@ -106,8 +112,6 @@ def motion(traj: Trajectory, frequency: float | None = None) -> dict:
     """Position and attitude facts of an unbatched run: ``final_position``, ``displacement``, ``drift``
     (over the last whole wingbeat, when ``frequency`` is given and the run is that long; else None),
     ``attitude_change`` (continuous roll, pitch, yaw), ``max_rotation`` and ``tumbled``."""
-    from .analysis.coordinates import unwrapped_attitude_angles
-    from .testing import rotation_angle
 
     t = np.asarray(traj.t)
     x = np.asarray(traj.states.x)
@@ -157,9 +161,11 @@ def wing_accelerations(traj: Trajectory, kinematics=None) -> NDArray:
         if len(t) < 3:
             raise ValueError("finite differences of Omega need at least 3 saved samples; pass the kinematics")
         return np.gradient(np.asarray(traj.states.Omega), t, axis=0, edge_order=2)
-    from .kinematics import tabulate
 
-    return np.broadcast_to(np.asarray(tabulate(kinematics, t)[2]), np.shape(traj.states.Omega))
+    Od = np.asarray(tabulate(kinematics, t)[2])  # (n, [kinematics batch,] 2, 3), time first
+    target = np.shape(traj.states.Omega)  # (n, *batch, 2, 3)
+    Od = Od.reshape(Od.shape[:1] + (1,) * (len(target) - Od.ndim) + Od.shape[1:])  # unbatched wing motion
+    return np.broadcast_to(Od, target)
 
 
 def aero_loads(traj: Trajectory, Omega_dot: NDArray | None = None, gravity: float = 9.81):
@@ -213,7 +219,6 @@ def pitch_response(traj: Trajectory, frequency: float) -> dict:
     distance from the vertical wing, 90 deg, where the stroke crosses its mean) and the pitch's phase lead over
     the stroke (of their first harmonics), all in degrees. The angles are the joint angles of a mixed-mode run,
     else those read from ``Q`` (on the branch nearest the hinge's rest angles when the run has a hinge)."""
-    from .joints import joint_state, rest_angles
 
     beta = traj.hinge.stroke_plane_angle if traj.hinge is not None else float(
         getattr(traj.kinematics, "stroke_plane_angle", 0.0) or 0.0)
@@ -228,8 +233,8 @@ def pitch_response(traj: Trajectory, frequency: float) -> dict:
         last = np.ones_like(t, dtype=bool)
     tt, phi, psi = t[last], alpha[last, 0, 0], alpha[last, 0, 2]
     e = np.exp(-2j * np.pi * frequency * tt)
-    c_phi = np.trapezoid((phi - phi.mean()) * e, tt)
-    c_psi = np.trapezoid((psi - psi.mean()) * e, tt)
+    c_phi = val.trapezoid((phi - phi.mean()) * e, tt)
+    c_psi = val.trapezoid((psi - psi.mean()) * e, tt)
     lead = float(np.rad2deg(np.angle(c_psi / c_phi))) if abs(c_phi) > 0 else float("nan")
     mid = np.flatnonzero(np.diff(np.sign(phi - phi.mean())) != 0)
     hinge_mid = float(np.rad2deg(np.mean(np.abs(psi[mid] - np.pi / 2)))) if mid.size else float("nan")
@@ -249,7 +254,6 @@ def tethered_loads(preset, samples_per_cycle: int = 400, aero=None):
     """
     import numpy as _np
 
-    from .state import State
 
     aero = preset.aero if aero is None else aero
     t = _np.arange(samples_per_cycle + 1) / (samples_per_cycle * preset.frequency)

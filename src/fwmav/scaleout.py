@@ -18,14 +18,21 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import replace
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from .simulation import SimulationError, Trajectory, _simulate
+from . import _accelerated
+from ._callables import SimulationError
+from ._jit import config
+from ._run import _simulate
+from .integrators import get_tableau
+from .joints import index_hinge
 from .state import State
+from .trajectory import Trajectory
 from .vehicle import Vehicle, index_vehicle
 
 __all__ = ["run_chunked", "chunks"]
@@ -69,7 +76,6 @@ class _Sliced:
 def _run_chunk(args: tuple) -> Trajectory:
     """One chunk (module level, so that process pools and dask can pickle it)."""
     vehicle, state, duration, dt, options, jit = args
-    from ._jit import config
 
     before = config.jit
     config.jit = jit  # the caller's choice of path, in every worker
@@ -80,16 +86,14 @@ def _run_chunk(args: tuple) -> Trajectory:
 
 
 def _check_fork(executor: Any) -> None:
-    """A forking process pool after numba's OpenMP threads started would abort its workers: refuse it."""
-    from concurrent.futures import ProcessPoolExecutor
+    """A forking process pool after numba's OpenMP threads started would abort its workers: refuse it (numba's TBB
+    layer, which the ``fast`` extra installs, is fork-safe: nothing to refuse)."""
 
-    from . import _accelerated
-
-    if isinstance(executor, ProcessPoolExecutor) and _accelerated.PARALLEL_USED:
+    why = _accelerated.fork_unsafe() if isinstance(executor, ProcessPoolExecutor) else None
+    if why is not None:
         ctx = getattr(executor, "_mp_context", None)
         if ctx is not None and ctx.get_start_method() == "fork":
-            raise ValueError("executor: this ProcessPoolExecutor forks, and this process has already run the "
-                             "compiled parallel loop (GNU OpenMP aborts in a forked child); create it with "
+            raise ValueError(f"executor: this ProcessPoolExecutor forks, and {why}; or create it with "
                              "mp_context=multiprocessing.get_context('forkserver') (or 'spawn')")
 
 
@@ -103,8 +107,6 @@ def _batched_kinematics(kinematics: Any) -> bool:
 def run_chunked(vehicle: Vehicle, state0: State, duration: float, dt: float, *, executor: Any,
                 chunk_size: int | None, wing_torques: Any, kinematics: Any, options: dict) -> Trajectory:
     """The chunked run behind ``simulate(..., executor=...)`` (``options``: the other keywords)."""
-    from ._jit import config
-    from .integrators import get_tableau
 
     if not callable(getattr(executor, "submit", None)):
         raise TypeError(f"executor must be a concurrent.futures.Executor (with submit), got {type(executor).__name__}")
@@ -145,7 +147,6 @@ def run_chunked(vehicle: Vehicle, state0: State, duration: float, dt: float, *, 
         opts["wing_torques"] = None if torques is None else np.ascontiguousarray(
             np.broadcast_to(torques, batch + (2, 3))[sl])
         if options.get("hinge") is not None:
-            from .joints import index_hinge
 
             opts["hinge"] = index_hinge(options["hinge"], batch, (sl,))
         jobs.append((index_vehicle(vehicle, batch, (sl,)), st, duration, dt, opts, config.jit))

@@ -14,6 +14,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _validation as val
+from ._display import html_table
 
 __all__ = ["State"]
 
@@ -157,7 +158,6 @@ class State:
         return f"State(batch_shape={self.batch_shape})"
 
     def _repr_html_(self) -> str:
-        from ._display import html_table
 
         def show(a: Any) -> str:
             a = np.asarray(a)

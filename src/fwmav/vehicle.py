@@ -20,7 +20,9 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _validation as val
+from ._display import html_table
 from .lie import hat
+from .planform import Planform
 
 __all__ = ["RigidBody", "Wing", "Vehicle", "MIRROR"]
 
@@ -87,6 +89,8 @@ class Wing:
         object.__setattr__(self, "inertia", _freeze(val.inertia_tensor("inertia", self.inertia)))
         object.__setattr__(self, "com", _freeze(val.real_array("com", self.com, (3,))))
         object.__setattr__(self, "hinge", _freeze(val.real_array("hinge", self.hinge, (3,))))
+        if self.planform is not None and not isinstance(self.planform, Planform):
+            raise TypeError(f"planform must be a fwmav.Planform or None, got {type(self.planform).__name__}")
 
     @property
     def hinge_inertia(self) -> NDArray:
@@ -184,7 +188,6 @@ class Vehicle:
                 f"batch {self.batch_shape})")
 
     def _repr_html_(self) -> str:
-        from ._display import html_table
 
         a = self.arrays
         pf = self.wing.planform

@@ -420,7 +420,15 @@ class QuasiSteady:
         if callable(self.wind):
             assert points_body is not None
             X = np.asarray(state.x)[..., None, None, :] + _mv(R[..., None, None, :, :], points_body)
-            W = np.asarray(self.wind(t, X), dtype=float)
+            try:
+                W = np.asarray(self.wind(t, X), dtype=float)
+            except (TypeError, ValueError) as exc:
+                raise ValueError(f"wind(t, x) returned a value that is not numeric ({exc})") from exc
+            try:
+                W = np.broadcast_to(W, X.shape)
+            except ValueError:
+                raise ValueError(f"wind(t, x) returned shape {W.shape}; expected the air velocity at each point x, "
+                                 f"shape {X.shape} (or broadcastable to it)") from None
             if not np.all(np.isfinite(W)):
                 raise ValueError("wind(t, x) returned non-finite values")
             Wb = _mtv(R[..., None, None, :, :], W)
@@ -472,6 +480,10 @@ class QuasiSteady:
         drag ``-q C_D (U_x, U_z)``, with ``q = rho |U| c dr / 2``; all act at the centre of pressure
         ``x_p``, ``x0 - cop`` chords behind the pitch axis when moving leading edge first.
         """
+        if not isinstance(vehicle, Vehicle):
+            raise TypeError(f"vehicle must be a fwmav.Vehicle, got {type(vehicle).__name__}")
+        if not isinstance(state, State):
+            raise TypeError(f"state must be a fwmav.State, got {type(state).__name__}")
         st = self._strips(vehicle, state, t)
         g = st["geo"]
         rho = self.air_density

@@ -37,10 +37,11 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..kinematics import Flapping, HoverFamily
+from ..simulation import simulate
 from ..state import State
 from . import coordinates as co
 from .averaged import AveragedModel, averaged_model
-from .orbits import PeriodicOrbit, StackedKinematics
+from .orbits import PeriodicOrbit, StackedKinematics, _linearization_setup, _param_scale
 
 __all__ = ["Controllability", "controllability", "HoverController", "hover_controller",
            "DEFAULT_LATERAL_INPUTS"]
@@ -290,7 +291,6 @@ def _beat_map(orbit: PeriodicOrbit, family: Callable, p_star: NDArray, transitio
     motion from ``family(p* + dp_prev)`` to ``family(p* + dp)`` exactly as :meth:`HoverController.plan`.
     Central differences, all columns in one batched simulation of one beat.
     """
-    from .orbits import _linearization_setup, _param_scale
 
     full, sh = _linearization_setup(orbit, full, step, "hover_controller")
     T, m, nz = orbit.period, p_star.size, sh.n_z
@@ -317,7 +317,6 @@ def _beat_map(orbit: PeriodicOrbit, family: Callable, p_star: NDArray, transitio
     zf = co.expand(z0 + D[:, :nz], full)
     R = co.attitude_matrix(zf[:, 6], zf[:, 7], yaw0 + D[:, nz])
     start = State(R, np.broadcast_to(s.x, (len(D), 3)), Q0, zf[:, 0:3], zf[:, 3:6], Om0)
-    from ..simulation import simulate
 
     tr = simulate(orbit.vehicle, start, T, T / orbit.steps_per_period, kinematics=stacked, aero=orbit.aero,
                   gravity=orbit.gravity, save_every=orbit.steps_per_period)

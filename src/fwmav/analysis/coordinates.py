@@ -29,6 +29,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ..attitude import attitude_angles, attitude_matrix, unwrapped_attitude_angles
+from ..state import State
+
 __all__ = ["FULL", "LONGITUDINAL", "attitude_angles", "unwrapped_attitude_angles", "attitude_matrix",
            "reduced_coordinates", "reduced_rates", "yaw_rate", "expand", "coordinate_names", "perturbed"]
 
@@ -41,68 +44,6 @@ _LONG_INDEX = np.array([0, 2, 4, 7])
 
 def coordinate_names(full: bool) -> tuple[str, ...]:
     return FULL if full else LONGITUDINAL
-
-
-def attitude_angles(R: ArrayLike) -> NDArray:
-    """``(roll, pitch, yaw)`` of body -> inertial rotations ``(..., 3, 3)``, shape ``(..., 3)`` (rad)."""
-    R = np.asarray(R, dtype=float)
-    G = R[..., 2, :]
-    pitch = np.arcsin(np.clip(G[..., 0], -1.0, 1.0))
-    roll = np.arctan2(G[..., 1], G[..., 2])
-    yaw = np.arctan2(R[..., 1, 0], R[..., 0, 0])
-    return np.stack([roll, pitch, yaw], axis=-1)
-
-
-def unwrapped_attitude_angles(R: ArrayLike) -> NDArray:
-    """:func:`attitude_angles` of a time series ``R (n, ..., 3, 3)``, continuous in time: ``(n, ..., 3)``.
-
-    ``R = R_z(yaw) R_y(-pitch) R_x(roll)`` has two angle triples, ``(roll, pitch, yaw)`` and
-    ``(roll + pi, pi - pitch, yaw + pi)`` (mod 2 pi); at each sample the one nearest the previous sample is
-    taken and the angles are unwrapped, so that a tumble shows as a pitch that keeps going past 90 deg (not as
-    a jump of roll and yaw by 180 deg), and a full loop as 360 deg.
-    """
-    R = np.asarray(R, dtype=float)
-    if R.ndim < 3 or R.shape[-2:] != (3, 3):
-        raise ValueError(f"R must have shape (n, ..., 3, 3), got {R.shape}")
-    a = attitude_angles(R)
-    b = a + np.array([np.pi, 0.0, np.pi])
-    b[..., 1] = np.pi - a[..., 1]
-    out = np.empty_like(a)
-    out[0] = a[0]
-    two_pi = 2.0 * np.pi
-    for k in range(1, a.shape[0]):
-        prev = out[k - 1]
-        ca = a[k] + two_pi * np.round((prev - a[k]) / two_pi)
-        cb = b[k] + two_pi * np.round((prev - b[k]) / two_pi)
-        da = np.sum((ca - prev) ** 2, axis=-1, keepdims=True)
-        db = np.sum((cb - prev) ** 2, axis=-1, keepdims=True)
-        out[k] = np.where(db < da, cb, ca)
-    return out
-
-
-def attitude_matrix(roll: ArrayLike, pitch: ArrayLike, yaw: ArrayLike = 0.0) -> NDArray:
-    """``R_z(yaw) R_y(-pitch) R_x(roll)``, broadcast over the angles, shape ``(..., 3, 3)``."""
-    from .. import _validation as val
-
-    try:
-        a, b, c = np.broadcast_arrays(*(val.real_array(n, x) for n, x in (("roll", roll), ("pitch", pitch),
-                                                                          ("yaw", yaw))))
-    except ValueError as exc:
-        if "broadcast" in str(exc):
-            raise ValueError(f"roll, pitch and yaw do not broadcast: {exc}") from None
-        raise
-    cr, sr, cp, sp, cy, sy = np.cos(a), np.sin(a), np.cos(b), np.sin(b), np.cos(c), np.sin(c)
-    R = np.empty(a.shape + (3, 3))
-    R[..., 0, 0] = cy * cp
-    R[..., 0, 1] = -cy * sp * sr - sy * cr
-    R[..., 0, 2] = -cy * sp * cr + sy * sr
-    R[..., 1, 0] = sy * cp
-    R[..., 1, 1] = -sy * sp * sr + cy * cr
-    R[..., 1, 2] = -sy * sp * cr - cy * sr
-    R[..., 2, 0] = sp
-    R[..., 2, 1] = cp * sr
-    R[..., 2, 2] = cp * cr
-    return R
 
 
 def reduced_coordinates(R: ArrayLike, v: ArrayLike, omega: ArrayLike, full: bool = True) -> NDArray:
@@ -164,7 +105,6 @@ def perturbed(state: Any, *, roll: float = 0.0, pitch: float = 0.0, yaw: float =
 
     The angles are those of :func:`attitude_angles`; the wing motion is kept.
     """
-    from ..state import State
 
     if not isinstance(state, State):
         raise TypeError(f"state must be a fwmav.State, got {type(state).__name__}")

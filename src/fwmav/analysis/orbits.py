@@ -38,7 +38,9 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .. import _validation as val
+from .._problem import _check_joints
 from ..dynamics import GRAVITY
+from ..joints import ANGLES, joint_state, passive_mask, rest_angles, wing_motion
 from ..simulation import SimulationError, Trajectory, simulate
 from ..state import State
 from ..vehicle import Vehicle
@@ -244,7 +246,6 @@ class _Joints:
     """
 
     def __init__(self, passive: Any, hinge: Any, full: bool, period: float) -> None:
-        from ..joints import ANGLES, passive_mask, rest_angles
 
         if hinge.batch_shape:  # (its type is checked by simulation._check_joints)
             raise ValueError(f"hover_orbit trims one vehicle; hinge has batch shape {hinge.batch_shape}")
@@ -263,7 +264,6 @@ class _Joints:
 
     def coordinates(self, Q: NDArray, Omega: NDArray) -> NDArray:
         """The joint coordinates ``(B, n)`` of wing rotations ``(B, 2, 3, 3)`` and rates ``(B, 2, 3)``."""
-        from ..joints import joint_state
 
         alpha, rate = joint_state(Q, Omega, self.beta, near=self.rest)
         pick = [alpha[:, w, k] for w in self.wings for k in self.free]
@@ -272,7 +272,6 @@ class _Joints:
 
     def motion(self, kinematics: Any, J: NDArray) -> tuple[NDArray, NDArray]:
         """Wing rotations and rates at phase 0: the laws' angles, the passive ones set from ``J (B, n)``."""
-        from ..joints import wing_motion
 
         B = J.shape[0]
         laws = np.array(np.broadcast_to(kinematics.wing_angles(0.0), (B, 2, 3, 3)))
@@ -579,7 +578,6 @@ def hover_orbit(vehicle: Vehicle, family: Callable[[NDArray], Any], p0: ArrayLik
         raise ValueError(f"guess must be one state, got batch shape {guess.batch_shape}")
 
     if passive is not None:
-        from ..simulation import _check_joints
 
         if hinge is None:
             raise ValueError("passive angles need hinge=fwmav.Hinge(...), the joint laws that hold them")

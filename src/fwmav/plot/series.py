@@ -7,6 +7,10 @@ from typing import Any
 
 import numpy as np
 
+from .. import _validation as val
+from ..attitude import unwrapped_attitude_angles
+from ..kinematics import wing_angles
+from ..report import aero_loads, wing_accelerations
 from ..simulation import Trajectory
 from ._common import draw_wing_angles, finish, frequency_of, new_axes, time_axis, unbatched
 
@@ -26,12 +30,11 @@ def per_beat_means(t: np.ndarray, values: np.ndarray, period: float) -> tuple[np
         tt = np.concatenate([[a], t[inside], [b]])
         vv = np.concatenate([[np.interp(a, t, v)], v[inside], [np.interp(b, t, v)]])
         starts.append(a)
-        means.append(np.trapezoid(vv, tt) / period)
+        means.append(val.trapezoid(vv, tt) / period)
     return np.asarray(starts), np.asarray(means)
 
 
 def _vertical_by_term(traj: Trajectory, gravity: float, kinematics: Any) -> dict[str, np.ndarray]:
-    from ..report import aero_loads, wing_accelerations
 
     loads = aero_loads(traj, wing_accelerations(traj, kinematics), gravity)
     weight = float(traj.vehicle.total_mass) * gravity
@@ -97,7 +100,6 @@ def energy(traj: Trajectory, path: str | Path | None = None, *, ax: Any = None, 
     In vacuum the total minus the actuator work is flat (energy balance); with aerodynamics the air's work
     closes the balance.
     """
-    from ..report import aero_loads, wing_accelerations
 
     unbatched(traj, "energy")
     f = frequency if frequency is not None else frequency_of(traj.kinematics)
@@ -148,8 +150,6 @@ def trajectory(traj: Trajectory, path: str | Path | None = None, *, frequency: f
     """
     from matplotlib.figure import Figure
 
-    from ..analysis.coordinates import unwrapped_attitude_angles
-    from ..kinematics import wing_angles
 
     unbatched(traj, "trajectory")
     f = frequency if frequency is not None else frequency_of(traj.kinematics)

@@ -8,6 +8,8 @@ from typing import Any
 
 import numpy as np
 
+from ..analysis.floquet import mode_amplitudes
+
 __all__ = ["stability"]
 
 
@@ -33,7 +35,6 @@ def stability(floquet: Any, averaged: Any = None, path: str | Path | None = None
     """
     from matplotlib.figure import Figure
 
-    from ..analysis.floquet import mode_amplitudes
     modes = [m for m in floquet.mode_info if m.exponent.imag >= 0]
     names = floquet.coordinates
     if pitch is None:

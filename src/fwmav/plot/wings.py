@@ -9,6 +9,11 @@ from typing import Any
 
 import numpy as np
 
+from ..kinematics import (
+    _rot,  # the elementary rotation of the angle convention
+    tabulate,
+    wing_angles,
+)
 from ._common import SIDES, draw_wing_angles, finish, frequency_of, new_axes
 
 __all__ = ["wing_kinematics", "wingtip_path", "chord_snapshots"]
@@ -27,7 +32,6 @@ def _beat(kinematics: Any, frequency: float | None, samples: int) -> tuple[np.nd
 
 
 def _angles(kinematics: Any, t: np.ndarray) -> np.ndarray:
-    from ..kinematics import tabulate, wing_angles
 
     Q = np.asarray(tabulate(kinematics, t)[0])
     if Q.shape != (len(t), 2, 3, 3):
@@ -90,7 +94,6 @@ def chord_snapshots(kinematics: Any, path: str | Path | None = None, *, frequenc
     With ``separate`` (default) the upstroke is drawn a row lower (shifted by a stated offset), so that the
     two half-strokes do not overlap; the time of each snapshot is the same step throughout.
     """
-    from ..kinematics import _rot  # the elementary rotation of the angle convention
 
     if wing not in ("left", "right"):
         raise ValueError(f"wing must be 'left' or 'right', got {wing!r}")
@@ -99,7 +102,6 @@ def chord_snapshots(kinematics: Any, path: str | Path | None = None, *, frequenc
     t, f = _beat(kinematics, frequency, int(snapshots) + 1)
     t = t[:-1]
     w = 0 if wing == "left" else 1
-    from ..kinematics import tabulate
 
     Q = np.asarray(tabulate(kinematics, t)[0])[:, w]
     beta = float(getattr(kinematics, "stroke_plane_angle", 0.0) or 0.0)

@@ -20,6 +20,9 @@ from typing import Any
 
 import pytest
 
+from ..io import load, save
+from . import assert_trajectory_close
+
 
 def pytest_addoption(parser: Any) -> None:
     group = parser.getgroup("fwmav")
@@ -41,8 +44,6 @@ class TrajectoryRegression:
 
     def check(self, traj: Any, label: str | None = None, **tolerances: Any) -> None:
         """Compare ``traj`` with the stored reference (``tolerances`` go to ``assert_trajectory_close``)."""
-        from ..io import load, save
-        from . import assert_trajectory_close
 
         path = self.path(label)
         if self.regen or not path.exists():

@@ -1,0 +1,145 @@
+"""User callables inside a run: the one place they are called (:func:`_user`), the checks of what they return,
+and the two failure types of :func:`fwmav.simulate`.
+
+:class:`SimulationError` is public (a failed run, with the trajectory so far); :class:`CallableError` is internal:
+a check or a user callable failed, and the driver that catches it turns it into a :class:`SimulationError` (or, at
+``t = 0``, a ``ValueError``). Nothing above the drivers sees it.
+"""
+
+from __future__ import annotations
+
+import inspect
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+if TYPE_CHECKING:
+    from .trajectory import Trajectory
+
+
+class SimulationError(RuntimeError):
+    """A run failed: the state stopped being finite, or a user callable raised or returned garbage.
+
+    ``.trajectory`` holds everything computed up to the last good step (``status = -1``,
+    ``success = False``, the message in ``.trajectory.message``); it is ``None`` only when the
+    failure came before the first sample. ``.source`` names the failing callable (e.g.
+    ``"aero.generalized_force"``, ``"kinematics"``, ``"wing_torques"``, ``"events[0]"``) or is
+    ``None`` for a failure of the dynamics itself; ``.step`` and ``.t`` say where. The original
+    exception, if any, is chained (``__cause__``).
+    """
+
+    def __init__(self, message: str, trajectory: Trajectory | None, *, source: str | None = None,
+                 step: int | None = None, t: float | None = None) -> None:
+        super().__init__(message)
+        self.trajectory = trajectory
+        self.source = source
+        self.step = step
+        self.t = t
+
+
+#: Exceptions a user must see unchanged; ``simulate`` attaches the partial result to them as
+#: ``exc.fwmav_trajectory`` before letting them propagate.
+PASS_THROUGH = (KeyboardInterrupt, MemoryError, SystemExit, GeneratorExit)
+
+
+class CallableError(Exception):
+    """Internal: a user callable raised, or its output failed the checks (turned into SimulationError)."""
+
+    def __init__(self, source: str, what: str) -> None:
+        super().__init__(f"{source} {what}")
+        self.source = source
+
+
+def _user(source: str, fn: Callable, *args: Any) -> Any:
+    """Call a user callable; any exception (but :data:`PASS_THROUGH`) becomes a :class:`CallableError`."""
+    try:
+        return fn(*args)
+    except (CallableError, *PASS_THROUGH):
+        raise
+    except Exception as exc:
+        raise CallableError(source, f"raised {type(exc).__name__}: {exc}") from exc
+
+
+def _checked_array(source: str, value: Any, shapes: tuple[tuple[int, ...], ...], what: str) -> NDArray:
+    """``value`` as a float array of one of ``shapes``, all finite; else a :class:`CallableError`."""
+    try:
+        a = np.asarray(value, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise CallableError(source, f"returned {what} that is not numeric ({type(value).__name__}: {exc})") from exc
+    if a.shape not in shapes:
+        want = " or ".join(str(sh) for sh in dict.fromkeys(shapes))
+        raise CallableError(source, f"returned {what} of shape {a.shape}; expected {want}")
+    if not np.isfinite(a).all():
+        raise CallableError(source, f"returned {what} with non-finite entries (NaN or inf)")
+    return a
+
+
+
+
+def _check_kinematics(value: Any, batch: tuple[int, ...]) -> tuple[NDArray, NDArray, NDArray]:
+    """The checked output of a kinematics callable: shapes, finiteness, and rotations (copies)."""
+    if not (isinstance(value, tuple) and len(value) == 3):
+        what = f"a {len(value)}-tuple" if isinstance(value, tuple) else type(value).__name__
+        raise CallableError("kinematics", f"returned {what}; expected (Q, Omega, Omega_dot)")
+    tol = rotation_tolerance(value[0])
+    Q = _checked_array("kinematics", value[0], ((2, 3, 3), batch + (2, 3, 3)), "Q")
+    Om = _checked_array("kinematics", value[1], ((2, 3), batch + (2, 3)), "Omega")
+    dOm = _checked_array("kinematics", value[2], ((2, 3), batch + (2, 3)), "Omega_dot")
+    # rotations: orthonormal and det = +1, to 1e-9 like State, or to the resolution of a coarser float type
+    # (floats for one vehicle: cheaper than NumPy)
+    _check_rotations(Q, tol)
+    return np.array(Q), np.array(Om), np.array(dOm)  # copies: a reused buffer stays safe in the cache
+
+
+#: How far from orthonormal a float64 rotation may be (the tolerance of State).
+ROTATION_TOL = 1e-9
+
+
+def rotation_tolerance(value: Any) -> float:
+    """The orthonormality tolerance of rotations given as ``value``: :data:`ROTATION_TOL` for float64 (and for
+    anything not a floating array), else 16 units of its type's rounding (float32: 1.9e-6): a float32 wing motion
+    is valid, cast to float64, and checked to the precision it was written in."""
+    dtype = getattr(value, "dtype", None)
+    if dtype is None or not np.issubdtype(dtype, np.floating):
+        return ROTATION_TOL
+    return max(ROTATION_TOL, 16.0 * float(np.finfo(dtype).eps))
+
+
+def _check_rotations(Q: NDArray, tol: float = ROTATION_TOL) -> None:
+    """Wing rotations ``(..., 3, 3)`` from kinematics: orthonormal with det = +1 to ``tol`` (1e-9, like State)."""
+    if Q.shape == (2, 3, 3):  # one vehicle at one time: floats are cheaper than NumPy
+        err, det = _rotation_error(Q.ravel().tolist())
+    elif Q.size == 0:
+        return
+    else:
+        err = float(np.abs(np.swapaxes(Q, -1, -2) @ Q - np.eye(3)).max())
+        det = float(np.linalg.det(Q).min())
+    if err > tol or det < 0.0:
+        raise CallableError("kinematics", f"returned a Q that is not a rotation (max |Q^T Q - I| = {err:.3e}, "
+                            f"{'a reflection, ' if det < 0 else ''}det = {det:+.6f})")
+
+
+def _rotation_error(q: list) -> tuple[float, float]:
+    """``max |Q^T Q - I|`` and the smallest determinant of the two 3x3 matrices in ``q`` (18 floats)."""
+    err, det = 0.0, 1.0
+    for b in (0, 9):
+        a0, a1, a2, a3, a4, a5, a6, a7, a8 = q[b:b + 9]
+        err = max(err, abs(a0 * a0 + a3 * a3 + a6 * a6 - 1.0), abs(a1 * a1 + a4 * a4 + a7 * a7 - 1.0),
+                  abs(a2 * a2 + a5 * a5 + a8 * a8 - 1.0), abs(a0 * a1 + a3 * a4 + a6 * a7),
+                  abs(a0 * a2 + a3 * a5 + a6 * a8), abs(a1 * a2 + a4 * a5 + a7 * a8))
+        det = min(det, a0 * (a4 * a8 - a5 * a7) - a1 * (a3 * a8 - a5 * a6) + a2 * (a3 * a7 - a4 * a6))
+    return err, det
+
+
+
+
+def _check_signature(name: str, fn: Callable, n: int, usage: str) -> None:
+    """A clear TypeError when ``fn`` cannot take ``n`` positional arguments."""
+    try:
+        inspect.signature(fn).bind(*([None] * n))
+    except TypeError:
+        raise TypeError(f"{name} must be callable as {usage}; its signature is {inspect.signature(fn)}") from None
+    except ValueError:  # no signature to inspect (some builtins): trust it
+        pass
