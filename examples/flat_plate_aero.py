@@ -4,11 +4,15 @@ Each blade element of chord ``c`` and width ``dr`` at span ``r`` feels only a fo
 
     dF = -1/2 rho C_N |U| U_n c dr n,          U_n = U . n
 
-with ``U`` the element's velocity relative to the air on the span axis (wing frame; no centre-of-pressure shift) and ``n`` the wing's normal
-(its z axis). ``C_N = 2.4`` is the value at 90 degrees of attack of Wang, Birch & Dickinson's (2004, J. Exp. Biol.
-207:449) fit ``C_L = 1.2 sin 2a, C_D = 1.4 - cos 2a``; a pure normal force ``C_N sin a`` reproduces that fit's lift
-exactly (``C_N sin a cos a = 1.2 sin 2a``) and its drag to within the fit's skin-friction offset (0.2 (1 + cos 2a)).
-No rotational or added-mass terms: a teaching model, not a replacement for :class:`fwmav.aero.QuasiSteady`.
+with ``U`` the element's velocity relative to the air on the span axis (wing frame; no centre-of-pressure
+shift) and ``n`` the wing's normal (its z axis). ``C_N = 2.4`` is the value at 90 degrees of attack of Wang,
+Birch & Dickinson's (2004, J. Exp. Biol. 207:449) fit ``C_L = 1.2 sin 2a, C_D = 1.4 - cos 2a``; a pure normal force
+``C_N sin a`` reproduces that fit's lift exactly (``C_N sin a cos a = 1.2 sin 2a``) and its drag to within the fit's
+skin-friction offset (0.2 (1 + cos 2a)).
+No rotational or added-mass terms: a teaching model, not a replacement for :class:`fwmav.aero.QuasiSteady`. On the
+Drosophila hover orbit it makes 0.65 of the weight, where the built-in model makes 1.00: its peak lift coefficient
+is 1.2 (Wang et al.'s fit) against 1.8 for Dickinson et al.'s (1999) robofly fit the preset uses, a ratio of 0.67,
+and it has no rotational lift.
 
 Where it sits (docs/architecture.md, "A new aerodynamic model"): a user model is any object with
 ``generalized_force(vehicle, state, t) -> (..., 12)`` in the dual of xi (docs/aerodynamics.md, "The protocol"); it

@@ -179,7 +179,10 @@ def _info() -> int:
     print(f"fwmav {i['version']}: Python {i['python']}, NumPy {i['numpy']}, numba {i['numba'] or 'not installed'}")
     print(f"  simulate runs on the {path}" + (" path" if i["reason"] is None else ""))
     if i["cache_dir"]:
-        print(f"  compiled cache: {i['cache_dir']}")
+        warm = (f"warm: {i['cached_loops']} compiled loops cached, a first run loads them in about a second"
+                if i["cache_warm"] else "cold: the first run of each mode compiles its loops once, "
+                f"about {_accelerated.COMPILE_SECONDS} on 2 cores")
+        print(f"  compiled cache: {i['cache_dir']} ({warm})")
     return 0
 
 
