@@ -11,6 +11,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from scipy.integrate import trapezoid
 
 import fwmav as fw
 from fwmav.aero import QuasiSteady
@@ -191,7 +192,7 @@ def _passive_run(pre: fw.presets.Preset, vehicle: fw.Vehicle) -> tuple[dict, flo
     loads = fw.report.aero_loads(traj)
     vertical = sum(loads.vertical_force(k) for k in loads.terms)
     last = traj.t >= traj.t[-1] - T * (1 - 1e-9)
-    lift = float(np.trapezoid(vertical[last], traj.t[last]) / (traj.t[last][-1] - traj.t[last][0]))
+    lift = float(trapezoid(vertical[last], traj.t[last]) / (traj.t[last][-1] - traj.t[last][0]))
     return fw.report.pitch_response(traj, f), lift / (float(vehicle.total_mass) * 9.81)
 
 

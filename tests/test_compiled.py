@@ -168,7 +168,7 @@ def test_mixed_mode_accelerations_and_torques_equal_numpy(free, rng):
     c = fw.dynamics.constants(pre.vehicle, fw.dynamics.wing_inertia(pre.vehicle, pre.aero))
     P = C.pack_constants(c, (N,))
     ap, elem = C.pack_aero(pre.aero, pre.vehicle)
-    jp = C.pack_joints([float(f) for f in free], fw.dynamics._rows(_rot(1, np.asarray(beta)), 2), hinge_rows(hinge),
+    jp = C.pack_joints([float(f) for f in free], fw._rows.components(_rot(1, np.asarray(beta)), 2), hinge_rows(hinge),
                        (N,))
     fidx = np.flatnonzero(free)
     vec = np.ascontiguousarray(np.concatenate([st.x, st.v, st.omega, a[:, 0, fidx], a[:, 1, fidx], d[:, 0, fidx],

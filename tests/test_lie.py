@@ -45,7 +45,7 @@ def jl_series(w: np.ndarray, terms: int = 40) -> np.ndarray:
     P = np.eye(3)
     for k in range(1, terms):
         P = P @ W
-        out = out + P / factorial(k + 1)
+        out = out + P / float(factorial(k + 1))  # (a float: numpy 1.x turns an int beyond int64 into objects)
     return out
 
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from scipy.integrate import trapezoid
 
 import fwmav as fw
 from fwmav.cli import main
@@ -85,7 +86,7 @@ def test_bumblebee_builds_and_supports_its_weight_plausibly():
     assert np.isclose(p.vehicle.wing.planform.length, 13.2e-3)
     t, loads = fw.report.tethered_loads(p)
     fz = sum(loads.vertical_force(k) for k in loads.terms)
-    lw = np.trapezoid(fz, t) / (t[-1] - t[0]) / p.weight
+    lw = trapezoid(fz, t) / (t[-1] - t[0]) / p.weight
     assert 0.5 < lw < 2.0
 
 

@@ -303,7 +303,7 @@ def to_dataframe(traj: Any) -> Any:
     Index: ``time`` (s) for one vehicle; ``(vehicle, time)`` for a batch, ``vehicle`` the flat (C-order)
     batch index. Columns (SI units, angles in rad): ``x y z`` (torso position, inertial), ``v_x v_y v_z``
     (body-frame velocity), ``omega_x omega_y omega_z``, ``roll pitch yaw`` (continuous, pitch positive nose
-    up, see :func:`fwmav.analysis.coordinates.unwrapped_attitude_angles`), per wing ``left_/right_`` +
+    up, see :func:`fwmav.attitude.unwrapped_attitude_angles`), per wing ``left_/right_`` +
     ``stroke deviation pitch`` (the angles of :func:`fwmav.kinematics.wing_angles` with the run's
     stroke-plane angle), ``Omega_x..z`` and
     ``torque_x..z``, then the rotation entries ``R_ij`` and ``left_Q_ij``/``right_Q_ij``. The frame's

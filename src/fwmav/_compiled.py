@@ -129,6 +129,8 @@ def will_compile(entry: Any, mode: Any) -> bool:
     """Whether calling ``entry`` (a compiled entry point) in ``mode`` compiles it: not compiled in this process yet
     and not in numba's cache (read from the cache's index; an unreadable index counts as a miss)."""
     mode_type = numba.typeof(mode)
+    if not hasattr(entry, "signatures"):  # not a numba dispatcher (a test's stand-in): nothing to compile
+        return False
     if any(sig[0] == mode_type for sig in entry.signatures):
         return False
     try:

@@ -68,7 +68,7 @@ class FlightSummary:
         start did; ``drift * frequency`` is the mean drift velocity.
     attitude_change : ndarray (3,)
         Change of the continuous roll, pitch (positive nose up), yaw (rad,
-        :func:`fwmav.analysis.coordinates.unwrapped_attitude_angles`): a tumble reads as its full angle.
+        :func:`fwmav.attitude.unwrapped_attitude_angles`): a tumble reads as its full angle.
     max_rotation : float
         Largest rotation angle of the body from its initial attitude during the run (rad, <= pi).
     tumbled : bool

@@ -247,7 +247,7 @@ class _Joints:
 
     def __init__(self, passive: Any, hinge: Any, full: bool, period: float) -> None:
 
-        if hinge.batch_shape:  # (its type is checked by simulation._check_joints)
+        if hinge.batch_shape:  # (its type is checked by _problem._check_joints)
             raise ValueError(f"hover_orbit trims one vehicle; hinge has batch shape {hinge.batch_shape}")
         self.passive, self.hinge = tuple(passive), hinge
         self.free = np.flatnonzero(passive_mask(passive))
