@@ -36,6 +36,14 @@ def random_state(rng: np.random.Generator, scale: float = 1.0, batch: tuple[int,
     )
 
 
+@pytest.fixture(autouse=True)
+def _restore_jit_switch():
+    """Every test leaves ``fwmav.config.jit`` as it found it (tests that compare the two paths flip it)."""
+    before = fw.config.jit
+    yield
+    fw.config.jit = before
+
+
 @pytest.fixture
 def rng() -> np.random.Generator:
     return np.random.default_rng(20261213)

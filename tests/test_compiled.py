@@ -33,13 +33,6 @@ FLY = fw.presets.drosophila()
 BEE = fw.presets.robobee()
 
 
-@pytest.fixture(autouse=True)
-def _restore_switch():
-    before = fw.config.jit
-    yield
-    fw.config.jit = before
-
-
 def both(**kw) -> tuple[fw.Trajectory, fw.Trajectory]:
     """The same run compiled and on the NumPy path."""
     fw.config.jit = True

@@ -41,13 +41,6 @@ HB = fw.presets.hummingbird_robot()  # the sin 2-alpha coefficient family (Droso
 BEE = fw.presets.robobee()
 
 
-@pytest.fixture(autouse=True)
-def _restore_switch():
-    before = fw.config.jit
-    yield
-    fw.config.jit = before
-
-
 def test_every_compiled_function_has_its_own_name():
     import numba
 

@@ -191,7 +191,7 @@ def read_fields(path: str | os.PathLike, *, aero: Any = _KEEP, kinematics: Any =
     Returns
     -------
     dict
-        Keyword arguments of :class:`fwmav.Any`, ``metadata["saved"]`` holding the file's metadata.
+        Keyword arguments of :class:`fwmav.Trajectory`, ``metadata["saved"]`` holding the file's metadata.
     """
     path = Path(path)
     if not path.is_file():
