@@ -324,7 +324,7 @@ def test_newton_that_cannot_recover_says_so():
     flaky = _FailingTrials(fam, n_bad=10**6)  # every trial point fails
     orb = hover_orbit(FLY.vehicle, flaky, p0, aero=FLY.aero, period=T, guess=_guess(), steps_per_period=24)
     assert not orb.success
-    assert "trial points' one-period runs failed" in orb.message
+    assert "trial points' one-period runs failed" in orb.message and "all 12 trial points failed" in orb.message
     assert np.isfinite(orb.residual)  # the last good iterate is what is returned
     with pytest.raises(RuntimeError, match="trial points' one-period runs failed"):
         hover_orbit(FLY.vehicle, _FailingTrials(fam, n_bad=10**6), p0, aero=FLY.aero, period=T, guess=_guess(),

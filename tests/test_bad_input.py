@@ -217,7 +217,9 @@ def test_a_negative_stroke_amplitude_is_refused():
 
 def test_a_float32_wing_motion_is_valid_and_checked_to_its_precision():
     """Issue 21: float32 rotations are orthonormal only to float32's resolution (2.7e-8 here); they are accepted,
-    cast, and checked to 16 float32 units, and the run equals the float64 run to that precision."""
+    checked to their own precision (100 float32 units, as State takes them) and re-orthonormalized, so that the
+    saved states are float64 rotations every later check accepts; the run equals the float64 run to float32's
+    precision."""
     k64 = PAPER.kinematics
     k32 = lambda t: tuple(np.asarray(a, np.float32) for a in k64(t))  # noqa: E731
     Q32 = np.asarray(k32(0.3 * T)[0], dtype=float)
@@ -225,6 +227,9 @@ def test_a_float32_wing_motion_is_valid_and_checked_to_its_precision():
     a = fw.simulate(PAPER.vehicle, PAPER.initial_state, T / 4, T / 40, kinematics=k32)
     b = fw.simulate(PAPER.vehicle, PAPER.initial_state, T / 4, T / 40, kinematics=k64)
     assert np.abs(np.asarray(a.states.omega) - np.asarray(b.states.omega)).max() <= 1e-5 * np.abs(b.states.omega).max()
+    Q = np.asarray(a.states.Q)
+    assert np.abs(np.swapaxes(Q, -1, -2) @ Q - np.eye(3)).max() <= 1e-12
+    assert np.isfinite(fw.kinematics.wing_angles(Q)).all()  # (refused float32-accurate rotations before)
     bad = lambda t: (np.asarray(k64(t)[0] * 1.001, np.float32), *k32(t)[1:])  # noqa: E731  (0.2 % off: refused)
     with pytest.raises(ValueError, match="not a rotation"):
         fw.simulate(PAPER.vehicle, PAPER.initial_state, T / 4, T / 40, kinematics=bad)

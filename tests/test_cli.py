@@ -144,7 +144,7 @@ def test_coarse_steps_say_the_summary_is_not_converged(extra, capsys, tmp_path):
     assert "do not resolve the wing motion" in out and "not converged" in out
     import json
 
-    assert "not converged" in json.loads(js.read_text())["warning"]
+    assert any("not converged" in w for w in json.loads(js.read_text())["warnings"])
     assert main(["simulate", "--wingbeats", "1", "--steps-per-beat", "60"]) == 0
     assert "not converged" not in capsys.readouterr().out
 

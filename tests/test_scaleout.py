@@ -131,6 +131,30 @@ def test_a_failing_chunk_keeps_what_was_computed():
     assert err.value.trajectory is not None and err.value.trajectory.batch_shape == (4,)
 
 
+def test_a_failing_chunk_in_a_process_pool_is_a_simulation_error():
+    """A chunk that fails in another process comes back as SimulationError with its trajectory (the exception
+    pickles), not as the pool's BrokenProcessPool."""
+    import pickle
+
+    pre = fw.presets.paper()
+    n = 4
+    st = pre.initial_state
+    stb = fw.State(*(np.broadcast_to(np.asarray(getattr(st, k)), (n,) + np.shape(getattr(st, k))) for k in _FIELDS))
+    tau = np.zeros((n, 2, 3))
+    tau[3] = 1e300
+    with ProcessPoolExecutor(2, mp_context=multiprocessing.get_context("forkserver")) as ex:
+        with pytest.raises(fw.SimulationError) as err:
+            fw.simulate(pre.vehicle, stb, 0.01, 1e-3, wing_torques=tau, executor=ex, chunk_size=2)
+    assert err.value.trajectory is not None and err.value.trajectory.batch_shape == (4,)
+    back = pickle.loads(pickle.dumps(err.value))
+    assert (back.args, back.source, back.step, back.t) == (err.value.args, err.value.source, err.value.step,
+                                                            err.value.t)
+    from fwmav._callables import CallableError
+
+    ce = pickle.loads(pickle.dumps(CallableError("kinematics", "returned NaN")))
+    assert ce.source == "kinematics" and str(ce) == "kinematics returned NaN"
+
+
 def test_dask_local_cluster_is_bit_identical(serial64):
     distributed = pytest.importorskip("distributed")
     fly, o, veh, stb, serial = serial64

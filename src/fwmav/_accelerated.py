@@ -33,7 +33,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from . import _jit
-from ._callables import CallableError, _check_rotations, _user, rotation_tolerance
+from ._callables import CallableError, _check_rotations, _user, low_precision, reprojected_rotations
 from ._version import __version__
 from .aero import coefficients as co
 from .aero.quasi_steady import QuasiSteady
@@ -88,14 +88,12 @@ def _preload_tbb() -> None:
     """
     if os.environ.get("NUMBA_THREADING_LAYER") or not sys.platform.startswith("linux"):
         return
-    for prefix in dict.fromkeys((sys.prefix, sys.base_prefix)):
-        lib = os.path.join(prefix, "lib", "libtbb.so.12")
-        if os.path.exists(lib):
-            try:
-                ctypes.CDLL(lib, mode=ctypes.RTLD_GLOBAL)
-            except OSError:  # a broken install: numba falls back to OpenMP or its workqueue
-                pass
-            return
+    lib = os.path.join(sys.prefix, "lib", "libtbb.so.12")  # this environment's only
+    if os.path.exists(lib):
+        try:
+            ctypes.CDLL(lib, mode=ctypes.RTLD_GLOBAL)
+        except OSError:  # a broken install: numba falls back to OpenMP or its workqueue
+            pass
 
 
 #: What a first compile of each mode costs on the project's 2-core machine (docs/performance.md, cold compile).
@@ -103,16 +101,17 @@ COMPILE_SECONDS = "20-35 s"
 _announced: set[tuple[str, str]] = set()
 
 
-def announce_compile(entry: Any, mode: Any, what: str) -> None:
+def announce_compile(be: Any, entry: Any, mode: Any, what: str) -> None:
     """Say on stderr, before a run, that it compiles ``what`` once (and how long that takes) when the loop is neither
     compiled in this process nor in numba's cache; once per loop and mode in a process."""
     key = (getattr(entry, "__name__", str(entry)), str(mode.dtype))
-    if key in _announced or not _backend.will_compile(entry, mode):
+    if key in _announced or not be.will_compile(entry, mode):
         return
     _announced.add(key)
+    where = (f"they are cached in {_jit.cache_dir()} and later runs and sessions load them in about a second"
+             if be.CACHED else "the cache directory is not writable, so every session compiles them again")
     print(f"fwmav: compiling the {what} loops for the compiled path, once: about {COMPILE_SECONDS} on 2 cores; "
-          f"they are cached in {_jit.cache_dir()} and later runs and sessions load them in about a second",
-          file=sys.stderr, flush=True)
+          f"{where}", file=sys.stderr, flush=True)
 
 
 def fork_unsafe() -> str | None:
@@ -267,7 +266,7 @@ def _from_rows(prob: Any, rot: NDArray, vec: NDArray) -> tuple[NDArray, NDArray]
 def _tabulate(prob: Any, times: NDArray) -> NDArray:
     """The wing motion at ``times`` as rows ``(m, 1 or B, 30)``: ``Q_L, Q_R, Omega_L, Omega_R`` and their rates.
 
-    Raises ``fwmav.simulation.CallableError`` (bad output) or any exception of the callable.
+    Raises ``fwmav._callables.CallableError`` (bad output) or any exception of the callable.
     """
 
     kin = prob.kin
@@ -276,7 +275,9 @@ def _tabulate(prob: Any, times: NDArray) -> NDArray:
     if callable(tab):
         Q, Om, dOm = _user("kinematics", tab, times)
         m = times.shape[0]
-        tol = rotation_tolerance(Q)
+        low = low_precision(Q)
+        if low:  # float32 rotations: checked to their own precision, made float64 rotations
+            Q = reprojected_rotations(Q)
         try:
             Q = np.asarray(Q, dtype=float)
             Om, dOm = np.asarray(Om, dtype=float), np.asarray(dOm, dtype=float)
@@ -288,7 +289,8 @@ def _tabulate(prob: Any, times: NDArray) -> NDArray:
             raise CallableError("kinematics", f"tabulate(t) returned bad output ({exc})") from exc
         if not (np.isfinite(Q).all() and np.isfinite(Om).all() and np.isfinite(dOm).all()):
             raise CallableError("kinematics", "returned non-finite values")
-        _check_rotations(Q, tol)
+        if not low:
+            _check_rotations(Q)
     else:
         outs = [prob.kinematics(float(t)) for t in times]  # checked, and cached like the NumPy path
         shapes = {o[0].shape for o in outs}
@@ -344,7 +346,7 @@ def run_fixed(be: Any, prob: Any, tab: Any, rots: NDArray, y: NDArray, dt: float
     B, k_rot, n_vec = rot.shape[0], rot.shape[1], vec.shape[1]
     s = tab.stages
     steps_of = be.fixed_steps_parallel if B > 1 and be.threads() > 1 else be.fixed_steps
-    announce_compile(steps_of, pk.mode, _MODE_NAMES[int(pk.mode)] + (" (batch, parallel)" if B > 1 and
+    announce_compile(be, steps_of, pk.mode, _MODE_NAMES[int(pk.mode)] + (" (batch, parallel)" if B > 1 and
                                                                      steps_of is be.fixed_steps_parallel else ""))
     if steps_of is be.fixed_steps_parallel:
         global PARALLEL_USED
@@ -487,7 +489,7 @@ def run_adaptive(be: Any, prob: Any, tab: Any, rots: NDArray, y: NDArray, durati
     pk = _Packed(be, prob, tab)
     rot, vec = _to_rows(prob, rots, y)
     B, k_rot, n_vec = rot.shape[0], rot.shape[1], vec.shape[1]
-    announce_compile(be.adaptive_steps, pk.mode, "adaptive " + _MODE_NAMES[int(pk.mode)])
+    announce_compile(be, be.adaptive_steps, pk.mode, "adaptive " + _MODE_NAMES[int(pk.mode)])
     control = np.array([0.0, duration, first_step or 0.0, max_step, rtol, atol, 0, 0, 0, 0, 0, 0], dtype=float)
     K0, L0 = np.zeros((B, k_rot, 3)), np.zeros((B, n_vec))
     while True:

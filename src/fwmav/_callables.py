@@ -15,6 +15,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
+from . import _validation as val
+
 if TYPE_CHECKING:
     from .trajectory import Trajectory
 
@@ -38,6 +40,13 @@ class SimulationError(RuntimeError):
         self.step = step
         self.t = t
 
+    def __reduce__(self) -> tuple:  # keyword-only fields: picklable (a chunk failing in a process pool)
+        return (_simulation_error, (self.args[0], self.trajectory, self.source, self.step, self.t))
+
+
+def _simulation_error(message: str, trajectory: Any, source: Any, step: Any, t: Any) -> SimulationError:
+    return SimulationError(message, trajectory, source=source, step=step, t=t)
+
 
 #: Exceptions a user must see unchanged; ``simulate`` attaches the partial result to them as
 #: ``exc.fwmav_trajectory`` before letting them propagate.
@@ -49,7 +58,10 @@ class CallableError(Exception):
 
     def __init__(self, source: str, what: str) -> None:
         super().__init__(f"{source} {what}")
-        self.source = source
+        self.source, self.what = source, what
+
+    def __reduce__(self) -> tuple:
+        return (CallableError, (self.source, self.what))
 
 
 def _user(source: str, fn: Callable, *args: Any) -> Any:
@@ -83,31 +95,33 @@ def _check_kinematics(value: Any, batch: tuple[int, ...]) -> tuple[NDArray, NDAr
     if not (isinstance(value, tuple) and len(value) == 3):
         what = f"a {len(value)}-tuple" if isinstance(value, tuple) else type(value).__name__
         raise CallableError("kinematics", f"returned {what}; expected (Q, Omega, Omega_dot)")
-    tol = rotation_tolerance(value[0])
     Q = _checked_array("kinematics", value[0], ((2, 3, 3), batch + (2, 3, 3)), "Q")
     Om = _checked_array("kinematics", value[1], ((2, 3), batch + (2, 3)), "Omega")
     dOm = _checked_array("kinematics", value[2], ((2, 3), batch + (2, 3)), "Omega_dot")
-    # rotations: orthonormal and det = +1, to 1e-9 like State, or to the resolution of a coarser float type
-    # (floats for one vehicle: cheaper than NumPy)
-    _check_rotations(Q, tol)
+    if low_precision(value[0]):  # float32 rotations: checked to their own precision, made float64 rotations
+        Q = reprojected_rotations(value[0])
+    else:  # orthonormal and det = +1, to 1e-9 like State (floats for one vehicle: cheaper than NumPy)
+        _check_rotations(Q)
     return np.array(Q), np.array(Om), np.array(dOm)  # copies: a reused buffer stays safe in the cache
 
 
-#: How far from orthonormal a float64 rotation may be (the tolerance of State).
-ROTATION_TOL = 1e-9
-
-
-def rotation_tolerance(value: Any) -> float:
-    """The orthonormality tolerance of rotations given as ``value``: :data:`ROTATION_TOL` for float64 (and for
-    anything not a floating array), else 16 units of its type's rounding (float32: 1.9e-6): a float32 wing motion
-    is valid, cast to float64, and checked to the precision it was written in."""
+def low_precision(value: Any) -> bool:
+    """Whether ``value`` is a floating array coarser than float64 (float32, float16)."""
     dtype = getattr(value, "dtype", None)
-    if dtype is None or not np.issubdtype(dtype, np.floating):
-        return ROTATION_TOL
-    return max(ROTATION_TOL, 16.0 * float(np.finfo(dtype).eps))
+    return dtype is not None and dtype.kind == "f" and dtype.itemsize < 8
 
 
-def _check_rotations(Q: NDArray, tol: float = ROTATION_TOL) -> None:
+def reprojected_rotations(value: Any) -> NDArray:
+    """Rotations given in a coarser float type, as State takes them: rotations to their own precision (100 ulps),
+    re-orthonormalized to float64 (the nearest rotation), so that the run and its saved states hold float64
+    rotations to 1e-9 like any other; else a :class:`CallableError`."""
+    try:
+        return val.rotation_matrices("Q", value)
+    except ValueError as exc:
+        raise CallableError("kinematics", f"returned a Q that is not a rotation ({exc})") from None
+
+
+def _check_rotations(Q: NDArray, tol: float = val.ROTATION_TOL) -> None:
     """Wing rotations ``(..., 3, 3)`` from kinematics: orthonormal with det = +1 to ``tol`` (1e-9, like State)."""
     if Q.shape == (2, 3, 3):  # one vehicle at one time: floats are cheaper than NumPy
         err, det = _rotation_error(Q.ravel().tolist())

@@ -112,6 +112,8 @@ try:
     _CACHE = True
 except OSError:  # read-only home: compile every session
     _CACHE = False
+#: Whether compiled loops are cached on disk (False: a read-only cache directory).
+CACHED = _CACHE
 
 ZERO6 = dyn.ZERO6
 N_CONST = 150  # body mass (1), body inertia (9), and per wing 7 blocks (63), hinge, com (6), mass (1)

@@ -179,7 +179,7 @@ def _info() -> int:
     print(f"fwmav {i['version']}: Python {i['python']}, NumPy {i['numpy']}, numba {i['numba'] or 'not installed'}")
     print(f"  simulate runs on the {path}" + (" path" if i["reason"] is None else ""))
     if i["cache_dir"]:
-        warm = (f"warm: {i['cached_loops']} compiled loops cached, a first run loads them in about a second"
+        warm = (f"warm: {i['cached_loops']} compiled loops cached; a first run of a cached mode loads in about a second"
                 if i["cache_warm"] else "cold: the first run of each mode compiles its loops once, "
                 f"about {_accelerated.COMPILE_SECONDS} on 2 cores")
         print(f"  compiled cache: {i['cache_dir']} ({warm})")
@@ -330,14 +330,15 @@ def _run(args: argparse.Namespace) -> int:
     print(f"  duration {duration:.6g} s = {args.wingbeats:g} wingbeats at {f:g} Hz; "
           f"{steps_text}; run time {wall:.2f} s on the {traj.path} path"
           + (f": {traj.path_reason}" if traj.path_reason else ""))
+    warnings = report.setdefault("warnings", [])
     if traj.method != "rkmk45" and steps < MIN_STEPS_PER_BEAT:
-        print(f"  warning: {steps} steps per wingbeat do not resolve the wing motion (a 4th-order method needs "
-              f"~{MIN_STEPS_PER_BEAT} or more for the wingbeat averages to mean what they say): the figures below "
-              f"are not converged; use --steps-per-beat {MIN_STEPS_PER_BEAT} or more")
-        report.update(warning=f"{steps} steps per wingbeat: not converged")
+        print(f"  warning: {steps} steps per wingbeat do not resolve the wing motion (~{MIN_STEPS_PER_BEAT} or more "
+              "are needed for the figures below to mean what they say): they are not converged; use "
+              f"--steps-per-beat {MIN_STEPS_PER_BEAT} or more")
+        warnings.append(f"{steps} steps per wingbeat: not converged")
     if aero is not None and args.wingbeats < 1:
         print(f"  no cycle averages: the run ({args.wingbeats:g} wingbeats) is shorter than one wingbeat")
-        report.update(warning="shorter than one wingbeat: no cycle averages")
+        warnings.append("shorter than one wingbeat: no cycle averages")
     if aero is not None and args.mode == "shape" and args.wingbeats >= 1:
         summ = summarize(traj, None if ctrl else kin, f, gravity=args.gravity if args.gravity > 0 else 9.81)
         print(f"  cycle-averaged lift/weight = {summ.first_cycle_lift_to_weight:.3f} over the first "

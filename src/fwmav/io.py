@@ -33,6 +33,7 @@ import os
 from pathlib import Path
 from typing import Any
 
+from . import _archive
 from ._archive import _KEEP, FORMAT, FORMAT_VERSION, require
 from .trajectory import Trajectory
 
@@ -50,7 +51,7 @@ def save(traj: Trajectory, path: str | os.PathLike) -> Path:
     See the module docstring for the layout. Arrays are stored exactly (bit-identical after :func:`load`).
     """
     _check(traj, "save")
-    return traj.save(path)
+    return _archive.save(traj, path)
 
 
 def load(path: str | os.PathLike, *, aero: Any = _KEEP, kinematics: Any = None) -> Trajectory:
@@ -70,17 +71,17 @@ def load(path: str | os.PathLike, *, aero: Any = _KEEP, kinematics: Any = None) 
     Trajectory
         With ``metadata["saved"]`` holding the file's metadata.
     """
-    return Trajectory.load(path, aero=aero, kinematics=kinematics)
+    return Trajectory(**_archive.read_fields(path, aero=aero, kinematics=kinematics))
 
 
 def to_dataframe(traj: Trajectory) -> Any:
     """One row per sample (and vehicle of a batch): a ``pandas.DataFrame`` (the ``data`` extra); see
     :meth:`fwmav.Trajectory.to_dataframe`."""
     _check(traj, "to_dataframe")
-    return traj.to_dataframe()
+    return _archive.to_dataframe(traj)
 
 
 def to_xarray(traj: Trajectory) -> Any:
     """An ``xarray.Dataset`` with named dimensions (the ``data`` extra); see :meth:`fwmav.Trajectory.to_xarray`."""
     _check(traj, "to_xarray")
-    return traj.to_xarray()
+    return _archive.to_xarray(traj)

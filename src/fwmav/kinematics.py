@@ -30,6 +30,7 @@ The right wing with angles ``(phi, theta, psi)`` is ``Q_R = S Q_L S``,
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Protocol, runtime_checkable
@@ -57,7 +58,17 @@ class AngleFunction(Protocol):
 
 
 def _times(t: ArrayLike) -> NDArray:
-    """Times of a wing-motion law: real and finite (a NaN or a string is refused, naming ``t``)."""
+    """Times of a wing-motion law: real and finite (a NaN or a string is refused, naming ``t``).
+
+    (Fast paths for what the drivers pass, a float or a float64 array, checked by ``math.isfinite`` or one
+    ``isfinite`` pass: the full check costs a few microseconds per law, and a wing motion evaluates several.)
+    """
+    if type(t) is float:
+        if math.isfinite(t):
+            return np.asarray(t)
+    elif type(t) is np.ndarray and t.dtype == np.float64:
+        if t.ndim == 0 and math.isfinite(t.item()) or t.ndim and np.isfinite(t).all():
+            return t
     return val.real_array("t", t)
 
 

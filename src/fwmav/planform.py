@@ -137,10 +137,11 @@ class Planform:
         object.__setattr__(self, "pitch_axis", pa)
         if not callable(self.chord_fn):
             raise TypeError("chord_fn must be callable: chord_fn(eta) -> chord")
+        out = self.chord_fn(np.linspace(0.005, 0.995, 101))  # (the user's own exception propagates as it is)
         try:
-            probe = np.asarray(self.chord_fn(np.linspace(0.005, 0.995, 101)), dtype=float)
+            probe = np.asarray(out, dtype=float)
         except (TypeError, ValueError) as exc:
-            raise ValueError(f"chord_fn must return numeric chords, got output that is not ({exc})") from None
+            raise ValueError(f"chord_fn must return numeric chords, got {type(out).__name__} ({exc})") from exc
         if probe.shape != (101,) or not np.all(np.isfinite(probe)) or np.any(probe < 0):
             raise ValueError("chord_fn must return finite chords >= 0 of the same shape as eta")
         if self.area <= 0:

@@ -103,7 +103,10 @@ def simulate(vehicle: Vehicle, state0: State, duration: float, dt: float, *,
         What a failed run does: raise :class:`SimulationError` (its
         ``.trajectory`` holds everything up to the last good step), or return
         that trajectory (``status = -1``, ``success = False``, the reason in
-        ``message``) -- for sweeps that must not stop.
+        ``message``) -- for sweeps that must not stop. A failure before anything
+        was saved (a ``t_eval`` run failing before its first time) has no
+        trajectory to return: it raises the ``SimulationError`` with
+        ``trajectory = None`` either way.
     executor : concurrent.futures.Executor, optional
         Split the batch along its first axis into chunks of ``chunk_size``
         vehicles and run each chunk on ``executor`` (a ``ProcessPoolExecutor``,

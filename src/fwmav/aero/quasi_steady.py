@@ -420,8 +420,9 @@ class QuasiSteady:
         if callable(self.wind):
             assert points_body is not None
             X = np.asarray(state.x)[..., None, None, :] + _mv(R[..., None, None, :, :], points_body)
+            out = self.wind(t, X)  # (the user's own exception propagates as it is)
             try:
-                W = np.asarray(self.wind(t, X), dtype=float)
+                W = np.asarray(out, dtype=float)
             except (TypeError, ValueError) as exc:
                 raise ValueError(f"wind(t, x) returned a value that is not numeric ({exc})") from exc
             try:

@@ -629,13 +629,14 @@ def hover_orbit(vehicle: Vehicle, family: Callable[[NDArray], Any], p0: ArrayLik
             break
         step, *_ = np.linalg.lstsq(J, -r, rcond=None)
         norm0 = float(np.linalg.norm(r))
-        alpha, accepted, failed = 1.0, False, 0
+        alpha, accepted, failed, refused = 1.0, False, 0, 0
         for _ in range(LINE_SEARCH_HALVINGS):
             trial = u + alpha * step * scale
             try:
                 rr_new = sh.evaluate(batch(trial))
             except ValueError:  # the family refused the trial parameters (e.g. angle out of range)
                 rr_new = np.full_like(rr, np.inf)
+                refused += 1
             # a trial whose run failed (SimulationError: inf rows) or whose Jacobian neighbours did is a failed
             # step, not a point to move to: back off
             if not np.all(np.isfinite(rr_new)):
@@ -646,10 +647,13 @@ def hover_orbit(vehicle: Vehicle, family: Callable[[NDArray], Any], p0: ArrayLik
             alpha *= 0.5
         nit += 1
         if not accepted:
-            why = (f"all {failed} trial points' one-period runs failed (a SimulationError or non-finite values), "
-                   f"down to a step of 2^-{LINE_SEARCH_HALVINGS - 1}") if failed == LINE_SEARCH_HALVINGS else \
+            ran = failed - refused
+            parts = ([f"{ran} trial points' one-period runs failed (a SimulationError or non-finite values)"]
+                     if ran else []) + ([f"the family refused {refused} trial points' parameters"] if refused else [])
+            why = (f"all {LINE_SEARCH_HALVINGS} trial points failed, down to a step of 2^-{LINE_SEARCH_HALVINGS - 1}: "
+                   + " and ".join(parts)) if failed == LINE_SEARCH_HALVINGS else \
                 ("no trim near p0, e.g. the vehicle cannot produce its weight with this family" +
-                 (f"; {failed} of the {LINE_SEARCH_HALVINGS} trial points failed to run" if failed else ""))
+                 (f"; of the {LINE_SEARCH_HALVINGS} trial points, " + " and ".join(parts) if failed else ""))
             message = f"line search failed: no decrease of the residual {res:.2e} along the Newton step ({why})"
             break
         u, rr = trial, rr_new
