@@ -77,9 +77,14 @@ def test_bad_states(rng):
 
 
 def test_rotation_tolerance_is_1e_9(rng):
+    """State accepts rotations orthonormal to 1e-9 and refuses worse: R (1 + e) has |R^T R - I| = 2e + e^2."""
     st = random_state(rng)
-    fw.State(**{**dict(R=st.R, x=st.x, Q=st.Q, v=st.v, omega=st.omega, Omega=st.Omega),
-                "R": np.asarray(st.R) * (1 + 1e-11)})  # accepted
+    fields = dict(R=st.R, x=st.x, Q=st.Q, v=st.v, omega=st.omega, Omega=st.Omega)
+    fw.State(**{**fields, "R": np.asarray(st.R) * (1 + 4e-10)})  # 8e-10: accepted
+    with pytest.raises(ValueError, match="rotation"):
+        fw.State(**{**fields, "R": np.asarray(st.R) * (1 + 6e-10)})  # 1.2e-9: refused
+    with pytest.raises(ValueError, match="rotation"):
+        fw.State(**{**fields, "Q": np.asarray(st.Q) * (1 + 6e-10)})
 
 
 def test_bad_simulate_arguments(rng):
