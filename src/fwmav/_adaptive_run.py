@@ -76,11 +76,8 @@ def _simulate_adaptive(prob: _Problem, state0: State, duration: float, max_step:
                 except (np.linalg.LinAlgError, ZeroDivisionError, OverflowError) as exc:
                     why, cause = f"the mass matrix became singular or the state overflowed ({exc})", exc
                 if why is not None:
-                    if te is None and (not saved.t or saved.t[-1] != t_prev):
-                        _keep_last(saved, t_prev, r_prev, y_prev)
+                    kept = _keep_last(saved, t_prev, r_prev, y_prev, record=te is None)
                     status = -1
-                    kept = f"the trajectory up to t = {saved.t[-1]:.6g} s is kept" if saved.t else \
-                        "no t_eval time was reached, nothing was kept"
                     message = (f"adaptive simulation failed after t = {t_prev:.6g} s ({solver.n_accepted} steps): "
                                f"{why}; {kept} in .trajectory")
                     traj = build() if saved.t else None

@@ -177,22 +177,8 @@ def save(traj: Any, path: str | os.PathLike) -> Path:
 
 
 def read_fields(path: str | os.PathLike, *, aero: Any = _KEEP, kinematics: Any = None) -> dict[str, Any]:
-    """The constructor arguments of the trajectory written by :func:`save` to ``path``.
-
-    Parameters
-    ----------
-    path : str or path-like
-    aero : object, optional
-        The aerodynamic model to attach (default: rebuilt from the file when it was a built-in
-        :class:`~fwmav.aero.QuasiSteady`, else None -- its description is in ``metadata["saved"]``).
-    kinematics : object, optional
-        The wing motion to attach (kinematics are never rebuilt; their description is kept).
-
-    Returns
-    -------
-    dict
-        Keyword arguments of :class:`fwmav.Trajectory`, ``metadata["saved"]`` holding the file's metadata.
-    """
+    """The constructor arguments of the trajectory written by :func:`save` to ``path`` (the arguments are those of
+    :func:`fwmav.io.load`), ``metadata["saved"]`` holding the file's metadata."""
     path = Path(path)
     if not path.is_file():
         raise ValueError(f"path: no such file {path}")

@@ -121,8 +121,8 @@ def reprojected_rotations(value: Any) -> NDArray:
         raise CallableError("kinematics", f"returned a Q that is not a rotation ({exc})") from None
 
 
-def _check_rotations(Q: NDArray, tol: float = val.ROTATION_TOL) -> None:
-    """Wing rotations ``(..., 3, 3)`` from kinematics: orthonormal with det = +1 to ``tol`` (1e-9, like State)."""
+def _check_rotations(Q: NDArray) -> None:
+    """Wing rotations ``(..., 3, 3)`` from kinematics: orthonormal with det = +1 to 1e-9, like State."""
     if Q.shape == (2, 3, 3):  # one vehicle at one time: floats are cheaper than NumPy
         err, det = _rotation_error(Q.ravel().tolist())
     elif Q.size == 0:
@@ -130,7 +130,7 @@ def _check_rotations(Q: NDArray, tol: float = val.ROTATION_TOL) -> None:
     else:
         err = float(np.abs(np.swapaxes(Q, -1, -2) @ Q - np.eye(3)).max())
         det = float(np.linalg.det(Q).min())
-    if err > tol or det < 0.0:
+    if err > val.ROTATION_TOL or det < 0.0:
         raise CallableError("kinematics", f"returned a Q that is not a rotation (max |Q^T Q - I| = {err:.3e}, "
                             f"{'a reflection, ' if det < 0 else ''}det = {det:+.6f})")
 

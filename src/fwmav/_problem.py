@@ -468,11 +468,15 @@ def _keep_first(saved: _Saved, rots: NDArray, y: NDArray) -> None:
             from (exc.__cause__ or exc)
 
 
-def _keep_last(saved: _Saved, t: float, rots: NDArray, y: NDArray) -> None:
-    """The last good state of a failed run, when it is not saved yet. Its record may evaluate the callables (the
-    actuator torques of a shape-driven run need the aerodynamic force there): if that fails too, the trajectory
-    ends at the last sample saved before, and the failure already being reported stays the one reported."""
-    try:
-        saved.keep(t, rots, y)
-    except CallableError:
-        pass
+def _keep_last(saved: _Saved, t: float, rots: NDArray, y: NDArray, record: bool) -> str:
+    """The last good state of a failed run, saved when ``record`` (no ``t_eval``) and not saved yet; returns what the
+    failure message says is kept. Its record may evaluate the callables (the actuator torques of a shape-driven run
+    need the aerodynamic force there): if that fails too, the trajectory ends at the last sample saved before, and
+    the failure already being reported stays the one reported."""
+    if record and (not saved.t or saved.t[-1] != t):
+        try:
+            saved.keep(t, rots, y)
+        except CallableError:
+            pass
+    return (f"the trajectory up to t = {saved.t[-1]:.6g} s is kept" if saved.t else
+            "no t_eval time was reached, nothing was kept")

@@ -208,11 +208,8 @@ def _simulate(vehicle: Vehicle, state0: State, duration: float, dt: float, *,
                 except (np.linalg.LinAlgError, ZeroDivisionError, OverflowError) as exc:
                     failure, cause = f"the mass matrix became singular or the state overflowed ({exc})", exc
                 if failure is not None:
-                    if te is None and saved.t[-1] != t_k:
-                        _keep_last(saved, t_k, rots, y)
+                    kept = _keep_last(saved, t_k, rots, y, record=te is None)
                     status = -1
-                    kept = f"the trajectory up to t = {saved.t[-1]:.6g} s is kept" if saved.t else \
-                        "no t_eval time was reached, nothing was kept"
                     message = (f"simulation failed in step {k + 1} of {n_steps} (t = {t_k:.6g} s -> {t_next:.6g} s):"
                                f" {failure}; {kept} in .trajectory")
                     traj = build() if saved.t else None
