@@ -6,7 +6,7 @@
 (b) Robustness throughput: N closed-loop hovers of K wingbeats in turbulence as one batch (goal: 1,000 x 100 in
     <= 5 min on the 2-core machine): wall time and vehicle-wingbeats per second.
 
-Run:  python benchmarks/bench_wind.py [--flights 1000 --beats 100]   (3 runs of (a), one of (b))
+Run:  python benchmarks/bench_wind.py [--flights 1000 --beats 100]   (3 runs of each)
       python benchmarks/bench_wind.py --smoke                         (one run each, tiny, for the tests)
 """
 
@@ -52,10 +52,16 @@ def main(argv: list[str] | None = None) -> dict:
     print(f"(a) drosophila hover, {beats} wingbeats, LQR, path {fw.info()['path']}: still air median "
           f"{statistics.median(still):.3f} s; Dryden + gust min {min(windy):.3f} s, median "
           f"{statistics.median(windy):.3f} s; ratio min {min(ratio):.2f}, median {statistics.median(ratio):.2f}")
-    res = robustness(fw.presets.get_preset("drosophila"), 0.25, flights=flights, beats=fbeats)
+    results = [robustness(fw.presets.get_preset("drosophila"), 0.25, flights=flights, beats=fbeats)
+               for _ in range(runs)]
+    res = results[0]
+    secs = [r.seconds for r in results]
     print(f"(b) {res.summary()}")
-    return {"still_s": still, "wind_s": windy, "ratio": ratio, "robustness_s": res.seconds,
-            "vehicle_beats_per_s": res.vehicle_beats_per_second, "success_rate": res.success_rate}
+    print(f"(b) {flights} x {fbeats} wingbeats, {runs} runs: min {min(secs):.1f} s, median "
+          f"{statistics.median(secs):.1f} s ({flights * fbeats / min(secs):.0f} and "
+          f"{flights * fbeats / statistics.median(secs):.0f} vehicle-wingbeats/s)")
+    return {"still_s": still, "wind_s": windy, "ratio": ratio, "robustness_s": secs,
+            "vehicle_beats_per_s": flights * fbeats / statistics.median(secs), "success_rate": res.success_rate}
 
 
 if __name__ == "__main__":

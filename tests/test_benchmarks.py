@@ -124,3 +124,9 @@ def test_wind_smoke():
     out = bench("bench_wind").main(["--smoke"])
     assert all(r > 0 for r in out["ratio"]) and out["vehicle_beats_per_s"] > 0
     assert 0.0 <= out["success_rate"] <= 1.0
+
+
+def test_robustness_on_dask_smoke():
+    pytest.importorskip("distributed")
+    out = bench("bench_robustness_dask").main(["--smoke"])
+    assert out["bit_identical"] and out["vehicle_beats_per_s"] > 0

@@ -127,9 +127,14 @@ def _check_rotations(Q: NDArray) -> None:
         err, det = _rotation_error(Q.ravel().tolist())
     elif Q.size == 0:
         return
-    else:
-        err = float(np.abs(np.swapaxes(Q, -1, -2) @ Q - np.eye(3)).max())
-        det = float(np.linalg.det(Q).min())
+    else:  # the same products on component arrays (a batched matmul and det cost several times more)
+        a = np.moveaxis(Q.reshape(-1, 9), -1, 0)
+        err = max(float(np.abs(x).max()) for x in (
+            a[0] * a[0] + a[3] * a[3] + a[6] * a[6] - 1.0, a[1] * a[1] + a[4] * a[4] + a[7] * a[7] - 1.0,
+            a[2] * a[2] + a[5] * a[5] + a[8] * a[8] - 1.0, a[0] * a[1] + a[3] * a[4] + a[6] * a[7],
+            a[0] * a[2] + a[3] * a[5] + a[6] * a[8], a[1] * a[2] + a[4] * a[5] + a[7] * a[8]))
+        det = float((a[0] * (a[4] * a[8] - a[5] * a[7]) - a[1] * (a[3] * a[8] - a[5] * a[6])
+                     + a[2] * (a[3] * a[7] - a[4] * a[6])).min())
     if err > val.ROTATION_TOL or det < 0.0:
         raise CallableError("kinematics", f"returned a Q that is not a rotation (max |Q^T Q - I| = {err:.3e}, "
                             f"{'a reflection, ' if det < 0 else ''}det = {det:+.6f})")

@@ -6,6 +6,7 @@ offending parameter and says what is wrong with it.
 
 from __future__ import annotations
 
+import math
 from numbers import Real
 
 import numpy as np
@@ -47,6 +48,8 @@ def real_array(name: str, value: object, tail: tuple[int, ...] = ()) -> NDArray:
 
 def real_scalar(name: str, value: object) -> float:
     """Return ``value`` as a finite Python float (rejecting bools and arrays; NumPy scalars are numbers)."""
+    if type(value) is float and math.isfinite(value):  # the common case, without the slower abstract checks
+        return value
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (Real, np.floating, np.integer)):
         raise TypeError(f"{name} must be a real number, got {type(value).__name__}")
     v = float(value)

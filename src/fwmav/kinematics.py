@@ -30,10 +30,9 @@ The right wing with angles ``(phi, theta, psi)`` is ``Q_R = S Q_L S``,
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any, Protocol, runtime_checkable
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -42,344 +41,26 @@ from . import _rows as R_
 from . import _validation as val
 from ._jit import kernel
 from ._rows import components, stack
+from .angle_laws import (
+    AngleFunction,
+    Blend,
+    Constant,
+    Fourier,
+    Sinusoid,
+    SplitCycle,
+    SquarePitch,
+    TriangularStroke,
+    _as_angle,
+    _times,
+    smoothstep,
+    stacked_derivatives,
+)
 from .lie import cross
-from .vehicle import MIRROR
 
 __all__ = ["AngleFunction", "Constant", "Sinusoid", "Fourier", "TriangularStroke", "SquarePitch",
-           "SplitCycle", "Blend", "WingAngles", "Flapping", "wing_angles", "hover_kinematics",
+           "SplitCycle", "Blend", "smoothstep", "WingAngles", "Flapping", "wing_angles", "stacked_wing_angles",
+           "stacked_angle_array", "wing_motion_of", "hover_kinematics",
            "HoverFamily", "hover_family", "HOVER_PARAMETERS"]
-
-
-@runtime_checkable
-class AngleFunction(Protocol):
-    """An angle law: ``derivatives(t) -> (f, f', f'')`` (rad, rad/s, rad/s^2)."""
-
-    def derivatives(self, t: NDArray) -> tuple[NDArray, NDArray, NDArray]: ...
-
-
-def _times(t: ArrayLike) -> NDArray:
-    """Times of a wing-motion law: real and finite (a NaN or a string is refused, naming ``t``).
-
-    (Fast paths for what the drivers pass, a float or a float64 array, checked by ``math.isfinite`` or one
-    ``isfinite`` pass: the full check costs a few microseconds per law, and a wing motion evaluates several.)
-    """
-    if type(t) is float:
-        if math.isfinite(t):
-            return np.asarray(t)
-    elif type(t) is np.ndarray and t.dtype == np.float64:
-        if t.ndim == 0 and math.isfinite(t.item()) or t.ndim and np.isfinite(t).all():
-            return t
-    return val.real_array("t", t)
-
-
-@dataclass(frozen=True)
-class Constant:
-    """A constant angle (rad)."""
-
-    value: float = 0.0
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "value", val.real_scalar("value", self.value))
-
-    def derivatives(self, t: NDArray) -> tuple[NDArray, NDArray, NDArray]:
-        t = _times(t)
-        z = np.zeros_like(t)
-        return z + self.value, z, z
-
-
-@dataclass(frozen=True)
-class Sinusoid:
-    """``offset + amplitude * sin(2 pi frequency t + phase)`` (rad).
-
-    Parameters
-    ----------
-    amplitude : float
-        Half the peak-to-peak excursion (rad).
-    frequency : float
-        Hz, > 0.
-    phase : float
-        rad.
-    offset : float
-        Mean value (rad).
-    """
-
-    amplitude: float
-    frequency: float
-    phase: float = 0.0
-    offset: float = 0.0
-
-    def __post_init__(self) -> None:
-        _check_freq(self)
-
-    def derivatives(self, t: NDArray) -> tuple[NDArray, NDArray, NDArray]:
-        th, w = _phase(self.frequency, self.phase, t)
-        return _sine(self.offset, self.amplitude, w, np.sin(th), np.cos(th))
-
-
-def _phase(frequency: float, phase: float, t: NDArray) -> tuple[NDArray, float]:
-    w = 2.0 * np.pi * frequency
-    return w * _times(t) + phase, w
-
-
-def _sine(offset: float, A: float, w: float, s: NDArray, c: NDArray) -> tuple[NDArray, NDArray, NDArray]:
-    """``offset + A sin(theta)`` and its first two time derivatives, with ``theta' = w``."""
-    return offset + A * s, A * w * c, -A * w * w * s
-
-
-def _check_freq(obj: object) -> None:
-    for k in ("amplitude", "frequency", "phase", "offset"):
-        if hasattr(obj, k):
-            object.__setattr__(obj, k, val.real_scalar(k, getattr(obj, k)))
-    if obj.frequency <= 0:  # type: ignore[attr-defined]
-        raise ValueError(f"frequency must be > 0, got {obj.frequency}")  # type: ignore[attr-defined]
-
-
-@dataclass(frozen=True)
-class Fourier:
-    """Harmonic series ``offset + sum_k [a_k cos(2 pi k f t) + b_k sin(2 pi k f t)]`` (rad).
-
-    Parameters
-    ----------
-    frequency : float
-        Fundamental frequency (Hz), > 0.
-    cos, sin : sequence of float
-        Coefficients ``a_1, a_2, ...`` and ``b_1, b_2, ...`` (rad).
-    offset : float
-        Mean value (rad).
-    """
-
-    frequency: float
-    cos: tuple[float, ...] = ()
-    sin: tuple[float, ...] = ()
-    offset: float = 0.0
-
-    def __post_init__(self) -> None:
-        _check_freq(self)
-        for k in ("cos", "sin"):
-            arr = np.atleast_1d(val.real_array(k, getattr(self, k)))
-            if arr.ndim != 1:
-                raise ValueError(f"{k} must be a 1-d sequence of coefficients")
-            object.__setattr__(self, k, tuple(float(a) for a in arr))
-
-    def derivatives(self, t: NDArray) -> tuple[NDArray, NDArray, NDArray]:
-        t = _times(t)
-        f = np.full_like(t, self.offset)
-        d1 = np.zeros_like(t)
-        d2 = np.zeros_like(t)
-        w = 2.0 * np.pi * self.frequency
-        for k, a in enumerate(self.cos, start=1):
-            c, s = np.cos(k * w * t), np.sin(k * w * t)
-            f, d1, d2 = f + a * c, d1 - a * k * w * s, d2 - a * (k * w) ** 2 * c
-        for k, b in enumerate(self.sin, start=1):
-            c, s = np.cos(k * w * t), np.sin(k * w * t)
-            f, d1, d2 = f + b * s, d1 + b * k * w * c, d2 - b * (k * w) ** 2 * s
-        return f, d1, d2
-
-
-@dataclass(frozen=True)
-class TriangularStroke:
-    r"""Berman & Wang's (2007) smoothed triangular wave.
-
-    :math:`f = \mathrm{offset} + \frac{A}{\arcsin K}\arcsin(K\sin(2\pi f t + \delta))`;
-    ``K -> 0`` is a sinusoid, ``K -> 1`` a triangle wave (J. Fluid Mech. 582,
-    153-168, Eq. 2.1).
-
-    Parameters
-    ----------
-    amplitude : float
-        ``A``, half the peak-to-peak excursion (rad).
-    frequency : float
-        Hz.
-    K : float
-        Shape parameter in ``[0, 1)``.
-    phase, offset : float
-        rad.
-    """
-
-    amplitude: float
-    frequency: float
-    K: float
-    phase: float = 0.0
-    offset: float = 0.0
-
-    def __post_init__(self) -> None:
-        _check_freq(self)
-        K = val.real_scalar("K", self.K)
-        if not 0.0 <= K < 1.0:
-            raise ValueError(f"K must be in [0, 1), got {K}")
-        object.__setattr__(self, "K", K)
-
-    def derivatives(self, t: NDArray) -> tuple[NDArray, NDArray, NDArray]:
-        th, w = _phase(self.frequency, self.phase, t)
-        s, c = np.sin(th), np.cos(th)
-        K, A = self.K, self.amplitude
-        if K < 1e-8:  # the sinusoidal limit
-            return _sine(self.offset, A, w, s, c)
-        g = A / np.arcsin(K)
-        root = np.sqrt(1.0 - K * K * s * s)
-        return (self.offset + g * np.arcsin(K * s), g * K * w * c / root,
-                g * K * w * w * s * (K * K - 1.0) / root**3)
-
-
-@dataclass(frozen=True)
-class SquarePitch:
-    r"""Berman & Wang's (2007) smoothed square wave.
-
-    :math:`f = \mathrm{offset} + \frac{A}{\tanh C}\tanh(C\sin(2\pi f t + \delta))`;
-    ``C -> 0`` is a sinusoid, ``C -> inf`` a square wave (J. Fluid Mech. 582,
-    153-168, Eq. 2.3). The phase ``delta`` relative to the stroke sets the
-    rotation timing (advanced, symmetric, delayed).
-
-    Parameters
-    ----------
-    amplitude : float
-        ``A`` (rad; may be negative).
-    frequency : float
-        Hz.
-    C : float
-        Shape parameter, >= 0.
-    phase, offset : float
-        rad.
-    """
-
-    amplitude: float
-    frequency: float
-    C: float
-    phase: float = 0.0
-    offset: float = 0.0
-
-    def __post_init__(self) -> None:
-        _check_freq(self)
-        C = val.real_scalar("C", self.C)
-        if C < 0:
-            raise ValueError(f"C must be >= 0, got {C}")
-        object.__setattr__(self, "C", C)
-
-    def derivatives(self, t: NDArray) -> tuple[NDArray, NDArray, NDArray]:
-        th, w = _phase(self.frequency, self.phase, t)
-        s, c = np.sin(th), np.cos(th)
-        C, A = self.C, self.amplitude
-        if C < 1e-8:  # the sinusoidal limit
-            return _sine(self.offset, A, w, s, c)
-        k = A / np.tanh(C)
-        g = np.tanh(C * s)
-        sech2 = 1.0 - g * g
-        d1 = C * w * c * sech2
-        d2 = -C * w * w * s * sech2 - 2.0 * g * d1 * C * w * c
-        return self.offset + k * g, k * d1, k * d2
-
-
-@dataclass(frozen=True)
-class SplitCycle:
-    r"""Split-cycle stroke: unequal durations of the two half-strokes (e.g. for yaw control).
-
-    Over each period ``T = 1/f`` (starting at ``t0 = -phase/(2 pi f)``) the
-    angle runs ``offset - A cos(pi tau/(sigma T))`` for ``tau < sigma T`` and
-    ``offset + A cos(pi (tau - sigma T)/((1 - sigma) T))`` afterwards: a
-    half-cosine forward stroke lasting ``sigma T`` and a backward one lasting
-    ``(1 - sigma) T`` (the split-cycle wing motion of Doman, Oppenheimer &
-    Sigthorsson 2010, J. Guid. Control Dyn. 33, 724-739). The angle and its
-    rate are continuous; the acceleration jumps at the reversals unless
-    ``sigma = 1/2`` (a cosine).
-
-    Parameters
-    ----------
-    amplitude, frequency : float
-        rad, Hz.
-    downstroke_fraction : float
-        ``sigma`` in (0, 1).
-    phase, offset : float
-        rad.
-    """
-
-    amplitude: float
-    frequency: float
-    downstroke_fraction: float = 0.5
-    phase: float = 0.0
-    offset: float = 0.0
-
-    def __post_init__(self) -> None:
-        _check_freq(self)
-        sg = val.real_scalar("downstroke_fraction", self.downstroke_fraction)
-        if not 0.0 < sg < 1.0:
-            raise ValueError(f"downstroke_fraction must be in (0, 1), got {sg}")
-        object.__setattr__(self, "downstroke_fraction", sg)
-
-    def derivatives(self, t: NDArray) -> tuple[NDArray, NDArray, NDArray]:
-        T = 1.0 / self.frequency
-        tau = np.mod(_times(t) + self.phase / (2.0 * np.pi * self.frequency), T)
-        sg, A = self.downstroke_fraction, self.amplitude
-        down = tau < sg * T
-        T1, T2 = sg * T, (1.0 - sg) * T
-        w = np.where(down, np.pi / T1, np.pi / T2)
-        arg = np.where(down, w * tau, w * (tau - T1))
-        sign = np.where(down, -1.0, 1.0)
-        c, s = np.cos(arg), np.sin(arg)
-        return self.offset + sign * A * c, -sign * A * w * s, -sign * A * w * w * c
-
-
-def smoothstep(s: NDArray) -> tuple[NDArray, NDArray, NDArray]:
-    """Quintic ``10 s^3 - 15 s^4 + 6 s^5`` on [0, 1] (0 below, 1 above) and its first two derivatives.
-
-    C^2 at both ends: value, slope and curvature match the constants 0 and 1.
-    """
-    s = np.clip(s, 0.0, 1.0)
-    return (s**3 * (10.0 - 15.0 * s + 6.0 * s * s), 30.0 * s * s * (1.0 - s) ** 2,
-            60.0 * s * (1.0 - s) * (1.0 - 2.0 * s))
-
-
-@dataclass(frozen=True)
-class Blend:
-    r"""A C^2 transition from one angle law to another.
-
-    :math:`f = a + \sigma(\tau)\,(b - a)` with :math:`\tau = (t - t_0)/w` and the
-    quintic smoothstep :math:`\sigma` (:func:`smoothstep`): exactly ``a`` before
-    ``start``, exactly ``b`` after ``start + duration``; the angle, its rate and
-    its acceleration are continuous. The derivatives follow from the product
-    rule, :math:`f' = a' + \sigma'(b-a)/w + \sigma(b'-a')` and
-    :math:`f'' = a'' + \sigma''(b-a)/w^2 + 2\sigma'(b'-a')/w + \sigma(b''-a'')`.
-    It is how a wing motion changes from one wingbeat to the next without a
-    jump in ``Q`` or ``Omega`` (:func:`fwmav.analysis.hover_controller`).
-
-    Parameters
-    ----------
-    before, after : AngleFunction
-    start : float
-        Transition start (s).
-    duration : float
-        Transition length (s), > 0.
-    """
-
-    before: AngleFunction
-    after: AngleFunction
-    start: float
-    duration: float
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "before", _as_angle("before", self.before))
-        object.__setattr__(self, "after", _as_angle("after", self.after))
-        object.__setattr__(self, "start", val.real_scalar("start", self.start))
-        w = val.real_scalar("duration", self.duration)
-        if w <= 0:
-            raise ValueError(f"duration must be > 0, got {w}")
-        object.__setattr__(self, "duration", w)
-
-    def derivatives(self, t: NDArray) -> tuple[NDArray, NDArray, NDArray]:
-        t = _times(t)
-        a, da, dda = self.before.derivatives(t)
-        b, db, ddb = self.after.derivatives(t)
-        w = self.duration
-        s, ds, dds = smoothstep((t - self.start) / w)
-        return (a + s * (b - a), da + ds * (b - a) / w + s * (db - da),
-                dda + dds * (b - a) / w**2 + 2.0 * ds * (db - da) / w + s * (ddb - dda))
-
-
-def _as_angle(name: str, f: object) -> AngleFunction:
-    if isinstance(f, (int, float, np.integer, np.floating)) and not isinstance(f, (bool, np.bool_)):
-        return Constant(val.real_scalar(name, f))
-    if not hasattr(f, "derivatives"):
-        raise TypeError(f"{name} must be a number or an angle function with derivatives(t)")
-    return f  # type: ignore[return-value]
 
 
 def _rot(axis: int, angle: NDArray) -> NDArray:
@@ -513,6 +194,29 @@ def angle_motion(phi: NDArray, theta: NDArray, psi: NDArray) -> tuple[NDArray, N
     return stack(Q, (3, 3)), stack(Omega, (3,)), stack(Omega_dot, (3,))
 
 
+def wing_motion_of(angles: NDArray, stroke_plane_angle: float) -> tuple[NDArray, NDArray, NDArray]:
+    """``(Q, Omega, Omega_dot)`` of both wings, ``(..., 2, 3, 3), (..., 2, 3), (..., 2, 3)``, from their angle
+    laws' values ``angles (2, 3, 3, ...)`` (wing, angle, derivative; the right wing in the mirrored convention)
+    and the stroke-plane tilt: :func:`wing_frames`, with ``Omega_dot = J alpha_ddot + kappa``. What
+    :class:`Flapping` does with its laws, for one motion or a stack of them (the trailing axes)."""
+    A = np.asarray(angles, dtype=float)
+    aL, aR = A[0], A[1]
+    QL, QR, OmL, OmR, JL, JR, kL, kR = wing_frames(tuple(aL[:, 0]), tuple(aL[:, 1]), tuple(aR[:, 0]),
+                                                   tuple(aR[:, 1]), tilt_rows(stroke_plane_angle))
+
+    def rate(J: tuple, dd: NDArray, kappa: tuple) -> tuple:
+        return R_.add(R_.add(R_.add(R_.scale(dd[0], J[0]), R_.scale(dd[1], J[1])), R_.scale(dd[2], J[2])), kappa)
+
+    lead = A.shape[3:]
+    Q, Om, dOm = np.empty(lead + (2, 9)), np.empty(lead + (2, 3)), np.empty(lead + (2, 3))
+    for w, (q, om, dom) in enumerate(((QL, OmL, rate(JL, aL[:, 2], kL)), (QR, OmR, rate(JR, aR[:, 2], kR)))):
+        for k in range(9):
+            Q[..., w, k] = q[k]
+        for k in range(3):
+            Om[..., w, k], dOm[..., w, k] = om[k], dom[k]
+    return Q.reshape(lead + (2, 3, 3)), Om, dOm
+
+
 @dataclass(frozen=True)
 class Flapping:
     """Wing kinematics from the angle laws of the two wings.
@@ -567,18 +271,12 @@ class Flapping:
                         stroke_plane_angle=self.stroke_plane_angle)
 
     def __call__(self, t: ArrayLike) -> tuple[NDArray, NDArray, NDArray]:
-        t = _times(t)
-        QL, OL, dOL = self.left.left(t)
-        if self.right is None:
-            QR, OR, dOR = QL, OL, dOL
-        else:
-            QR, OR, dOR = self.right.left(t)
-        P = _rot(1, np.asarray(self.stroke_plane_angle))
-        S = MIRROR
-        Q = np.stack([P @ QL, S @ (P @ QR) @ S], axis=-3)
-        Omega = np.stack([OL, -(OR @ S)], axis=-2)
-        Omega_dot = np.stack([dOL, -(dOR @ S)], axis=-2)
-        return Q, Omega, Omega_dot
+        return wing_motion_of(self._angle_array(_times(t)), self.stroke_plane_angle)
+
+    def _angle_array(self, t: NDArray) -> NDArray:
+        """The laws at ``t``: ``(2, 3, 3, *t.shape)`` = wing, angle, derivative."""
+        left = np.stack(self.left.angles(t))
+        return np.stack([left, left if self.right is None else np.stack(self.right.angles(t))])
 
     def tabulate(self, t: NDArray) -> tuple[NDArray, NDArray, NDArray]:
         """The motion at the times ``t (m,)`` in one vectorized call: ``(m, 2, 3, 3), (m, 2, 3), (m, 2, 3)``.
@@ -594,11 +292,26 @@ class Flapping:
         The right wing's angles are those of its law in the mirrored convention (``left`` when ``right`` is
         None); mixed-mode runs (:mod:`fwmav.joints`) prescribe the wing angles from these.
         """
-        t = _times(t)
-        laws = (self.left, self.right or self.left)
-        # WingAngles.angles: 3 angles of (3 derivatives, *t.shape) -> (*t.shape, 3 angles, 3 derivatives)
-        per_wing = [np.moveaxis(np.stack(law.angles(t)), (0, 1), (-2, -1)) for law in laws]
-        return np.stack(per_wing, axis=-3)
+        return np.moveaxis(self._angle_array(_times(t)), (0, 1, 2), (-3, -2, -1))
+
+
+def stacked_angle_array(motions: Sequence[Flapping], t: ArrayLike) -> NDArray:
+    """The angle laws of many wing motions at the same times: ``(2, 3, 3, *t.shape, N)`` = wing, angle,
+    derivative, time, motion, in one vectorized pass per angle-law class
+    (:func:`fwmav.angle_laws.stacked_derivatives`); :func:`wing_motion_of` takes it as it is."""
+    t = _times(t)
+    laws = [(k.left, k.right or k.left) for k in motions]
+    out = np.empty((2, 3, 3) + t.shape + (len(laws),))
+    for w in (0, 1):
+        for a, name in enumerate(("stroke", "deviation", "pitch")):
+            out[w, a] = stacked_derivatives([getattr(law[w], name) for law in laws], t)
+    return out
+
+
+def stacked_wing_angles(motions: Sequence[Flapping], t: ArrayLike) -> NDArray:
+    """:meth:`Flapping.wing_angles` of many wing motions at the same times, ``(N, *t.shape, 2, 3, 3)``, in one
+    vectorized pass per angle-law class."""
+    return np.moveaxis(stacked_angle_array(motions, t), (0, 1, 2, -1), (-3, -2, -1, 0))
 
 
 def tabulate(kinematics: Callable, t: ArrayLike) -> tuple[NDArray, NDArray, NDArray]:

@@ -36,7 +36,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..kinematics import Flapping, HoverFamily, tabulate
+from ..angle_laws import blend
+from ..kinematics import Flapping, HoverFamily, stacked_angle_array, tabulate, wing_motion_of
 from ..simulation import simulate
 from ..state import State
 from . import coordinates as co
@@ -269,28 +270,99 @@ class HoverController:
         dp = -np.einsum("ij,...j->...i", self.K, zeta)
         return self.params + np.clip(dp, -self.max_input, self.max_input)
 
-    def plan(self, t: float, state: State, previous: Any) -> Beat | StackedKinematics:
+    def plan(self, t: float, state: State, previous: Any) -> Beat | BeatBatch:
         """The wing motion of the beat starting at ``t`` (the state-feedback protocol of ``simulate``)."""
         return plan_beat(self, t, state, previous)
 
 
-def plan_beat(controller: Any, t: float, state: State, previous: Any) -> Beat | StackedKinematics:
+@dataclass(frozen=True, eq=False)
+class BeatBatch:
+    """The beats of a batch of vehicles, callable like any batched kinematics (``(N, ...)`` per time).
+
+    Vehicle ``i`` blends from ``before[i]`` to ``target[i]`` over ``[start, settled]`` and flies ``target[i]``
+    from then on: the :class:`Beat` :meth:`beat` returns, evaluated for all vehicles at once, one vectorized
+    pass per angle-law class (:func:`fwmav.kinematics.stacked_wing_angles`), rather than one Python call per
+    vehicle. The blend is that of :meth:`fwmav.kinematics.Flapping.blend`, law by law.
+    """
+
+    before: tuple[Flapping, ...]
+    target: tuple[Flapping, ...]
+    params: NDArray
+    start: float
+    settled: float
+
+    def __len__(self) -> int:
+        return len(self.target)
+
+    def beat(self, i: int) -> Beat:
+        """Vehicle ``i``'s beat on its own."""
+        w, new = self.settled - self.start, self.target[i]
+        return Beat(self.before[i].blend(new, self.start, w) if w > 0 else new, new, self.params[i], self.settled)
+
+    @property
+    def stroke_plane_angle(self) -> float:
+        return float(self.target[0].stroke_plane_angle)
+
+    def angle_array(self, t: ArrayLike) -> NDArray:
+        """The vehicles' angle laws at the times ``t`` (1-d): ``(2, 3, 3, m, N)`` (see
+        :func:`fwmav.kinematics.stacked_angle_array`)."""
+        t = np.asarray(t, dtype=float)
+        w = self.settled - self.start
+        after = t >= self.settled if w > 0 else np.ones(t.shape, dtype=bool)
+        if after.all():
+            return stacked_angle_array(self.target, t)
+        out = np.empty((2, 3, 3) + t.shape + (len(self),))
+        tb = t[~after]
+        a, b = (np.moveaxis(stacked_angle_array(k, tb), 2, 0) for k in (self.before, self.target))
+        for d, x in enumerate(blend(a, b, self.start, w, tb[:, None])):
+            out[:, :, d, ~after] = x
+        if after.any():
+            out[:, :, :, after] = stacked_angle_array(self.target, t[after])
+        return out
+
+    def wing_angles(self, t: ArrayLike) -> NDArray:
+        """The vehicles' angle laws at ``t``: ``(N, *t.shape, 2, 3, 3)`` (see
+        :meth:`fwmav.kinematics.Flapping.wing_angles`)."""
+        t = np.asarray(t, dtype=float)
+        A = self.angle_array(t.reshape(-1)).reshape((2, 3, 3) + t.shape + (len(self),))
+        return np.moveaxis(A, (0, 1, 2, -1), (-3, -2, -1, 0))
+
+    def __call__(self, t: ArrayLike) -> tuple[NDArray, NDArray, NDArray]:
+        """The motion at ``t``: ``(N, *t.shape, 2, 3, 3), (N, *t.shape, 2, 3), (N, *t.shape, 2, 3)``."""
+        t = np.asarray(t, dtype=float)
+        out = self.tabulate(t.reshape(-1))
+        return tuple(np.moveaxis(a.reshape(t.shape + a.shape[1:]), t.ndim, 0) for a in out)  # type: ignore[return-value]
+
+    def tabulate(self, t: NDArray) -> tuple[NDArray, NDArray, NDArray]:
+        """The motion at the times ``t (m,)``, time first: ``(m, N, 2, 3, 3), (m, N, 2, 3), (m, N, 2, 3)``."""
+        return wing_motion_of(self.angle_array(np.atleast_1d(np.asarray(t, dtype=float))), self.stroke_plane_angle)
+
+
+def beat_batch(family: Callable, previous: NDArray, params: NDArray, start: float, width: float,
+               before: Sequence[Flapping] | None = None) -> BeatBatch:
+    """The :class:`BeatBatch` from ``start``: vehicle ``i`` blends over ``width`` from ``family(previous[i])`` (or
+    ``before[i]``, the previous beat's targets) to ``family(params[i])``."""
+    if before is None:
+        same = bool((previous == previous[0]).all())
+        first = family(previous[0])
+        before = [first] * len(previous) if same else [family(q) for q in previous]
+    return BeatBatch(tuple(before), tuple(family(p) for p in params), np.asarray(params), float(start),
+                     float(start + width))
+
+
+def plan_beat(controller: Any, t: float, state: State, previous: Any) -> Beat | BeatBatch:
     """The beat from ``t`` of a per-wingbeat controller with ``parameters(t, state, previous_params)``,
-    ``family``, ``params`` (on the orbit), ``transition`` and ``period``: one :class:`Beat` per vehicle, blended
-    from the previous beat's parameters (``p*`` at the start)."""
-    if previous is None:
-        prev_p = None
-    elif isinstance(previous, _BatchPlan):
-        prev_p = np.stack([b.params for b in previous.kinematics])
-    else:
-        prev_p = previous.params
+    ``family``, ``params`` (on the orbit), ``transition`` and ``period``: a :class:`Beat` (one vehicle) or a
+    :class:`BeatBatch`, blended from the previous beat's parameters (``p*`` at the start)."""
+    prev_p = None if previous is None else previous.params
     P = controller.parameters(t, state, prev_p)
     w = controller.transition * controller.period
     p_star = controller.params
     if P.ndim == 1:
         return _beat(controller.family, p_star if prev_p is None else prev_p, P, t, w)
-    prevs = np.broadcast_to(p_star, P.shape) if prev_p is None else prev_p
-    return _BatchPlan([_beat(controller.family, q, p, t, w) for p, q in zip(P, prevs, strict=True)])
+    if isinstance(previous, BeatBatch):
+        return beat_batch(controller.family, previous.params, P, t, w, before=previous.target)
+    return beat_batch(controller.family, np.broadcast_to(p_star, P.shape) if prev_p is None else prev_p, P, t, w)
 
 
 def _co_rotating_drift(orbit: PeriodicOrbit) -> tuple[NDArray, NDArray]:
@@ -307,10 +379,6 @@ def _beat(family: Callable, previous: NDArray, params: NDArray, start: float, wi
     """The beat from ``start`` with parameters ``params``, blended over ``width`` from the previous beat's."""
     new = family(params)
     return Beat(family(previous).blend(new, start, width) if width > 0 else new, new, params, start + width)
-
-
-class _BatchPlan(StackedKinematics):
-    """The beats of a batch of vehicles (``.kinematics[i]`` is vehicle i's :class:`Beat`)."""
 
 
 def _bryson(names: Sequence[str], L: float, T: float) -> NDArray:

@@ -42,6 +42,7 @@ from .. import _validation as val
 from .._problem import _check_joints
 from ..dynamics import GRAVITY
 from ..joints import ANGLES, joint_state, passive_mask, rest_angles, wing_motion
+from ..kinematics import Flapping, stacked_angle_array, wing_motion_of
 from ..simulation import SimulationError, Trajectory, simulate
 from ..state import State
 from ..vehicle import Vehicle
@@ -74,17 +75,30 @@ class StackedKinematics:
         return len(self.kinematics)
 
     def __call__(self, t: ArrayLike) -> tuple[NDArray, NDArray, NDArray]:
+        t = np.asarray(t, dtype=float)
+        if self._flapping:
+            out = self.tabulate(t.reshape(-1))
+            return tuple(np.moveaxis(a.reshape(t.shape + a.shape[1:]), t.ndim, 0) for a in out)  # type: ignore[return-value]
         outs = [k(t) for k in self._unique]
         return tuple(np.stack([np.asarray(o[j], dtype=float) for o in outs])[self._index]  # type: ignore[return-value]
                      for j in range(3))
 
     def tabulate(self, t: NDArray) -> tuple[NDArray, NDArray, NDArray]:
-        """The motion at the times ``t (m,)``: ``(m, B, 2, 3, 3), (m, B, 2, 3), (m, B, 2, 3)`` (when every member
-        can tabulate; otherwise one call per time)."""
+        """The motion at the times ``t (m,)``: ``(m, B, 2, 3, 3), (m, B, 2, 3), (m, B, 2, 3)`` (members of
+        :class:`fwmav.kinematics.Flapping` with one stroke-plane angle in one vectorized pass per angle-law
+        class; others each by its own ``tabulate``, or one call per time)."""
         t = np.asarray(t, dtype=float)
+        if self._flapping:
+            A = stacked_angle_array(self._unique, t)
+            return tuple(a[:, self._index] for a in wing_motion_of(A, self._unique[0].stroke_plane_angle))  # type: ignore[return-value]
         outs = [k.tabulate(t) if hasattr(k, "tabulate") else _per_time(k, t) for k in self._unique]
         return tuple(np.stack([np.asarray(o[j], dtype=float) for o in outs], axis=1)[:, self._index]  # type: ignore[return-value]
                      for j in range(3))
+
+    @property
+    def _flapping(self) -> bool:
+        u = self._unique
+        return all(type(k) is Flapping for k in u) and len({k.stroke_plane_angle for k in u}) == 1
 
     @property
     def stroke_plane_angle(self) -> float:

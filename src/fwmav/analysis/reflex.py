@@ -51,7 +51,7 @@ from ..kinematics import HoverFamily
 from ..state import State
 from . import coordinates as co
 from .averaged import averaged_model
-from .control import _BatchPlan, _beat
+from .control import BeatBatch, _beat, beat_batch
 from .orbits import PeriodicOrbit
 
 __all__ = ["Reflex", "Loop", "REFLEX_GAINS", "pitch_loop", "roll_loop", "yaw_loop"]
@@ -373,8 +373,9 @@ class Reflex:
         if P.ndim == 1:
             kin: Any = _beat(self.family, np.asarray(prev_p), P, t, w)
         else:
-            prevs = np.broadcast_to(prev_p, P.shape)
-            kin = _BatchPlan([_beat(self.family, q, p, t, w) for p, q in zip(P, prevs, strict=True)])
+            done = previous.kinematics if isinstance(previous, _ReflexBeat) else None
+            kin = beat_batch(self.family, np.broadcast_to(prev_p, P.shape), P, t, w,
+                             before=done.target if isinstance(done, BeatBatch) else None)
         return _ReflexBeat(kin, P, samples, base_p)
 
     def __call__(self, t: ArrayLike) -> tuple[NDArray, NDArray, NDArray]:
