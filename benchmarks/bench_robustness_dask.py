@@ -33,6 +33,8 @@ def main(argv: list[str] | None = None) -> dict:
     ap.add_argument("--chunk", type=int, default=500)
     ap.add_argument("--subset", type=int, default=40)
     ap.add_argument("--intensity", type=float, default=0.25)
+    ap.add_argument("--numba-threads", type=int, default=None,
+                    help="NUMBA_NUM_THREADS of each worker (default: numba's, all cores)")
     args = ap.parse_args(argv)
     if args.smoke:
         args.flights, args.beats, args.chunk, args.subset = 6, 2, 3, 2
@@ -43,8 +45,9 @@ def main(argv: list[str] | None = None) -> dict:
     print(machine())
     fly = fw.presets.get_preset("drosophila")
     robustness(fly, args.intensity, flights=2, beats=1)  # warm: compiling or loading the loops is not the benchmark's
-    with LocalCluster(n_workers=args.workers, threads_per_worker=1, processes=True, dashboard_address=None) as cl, \
-            Client(cl) as client:
+    env = {} if args.numba_threads is None else {"env": {"NUMBA_NUM_THREADS": str(args.numba_threads)}}
+    with LocalCluster(n_workers=args.workers, threads_per_worker=1, processes=True, dashboard_address=None,
+                      **env) as cl, Client(cl) as client:
         t0 = time.perf_counter()
         big = robustness(fly, args.intensity, flights=args.flights, beats=args.beats,
                          executor=client.get_executor(), chunk_size=args.chunk, progress=not args.smoke)
