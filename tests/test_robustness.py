@@ -10,6 +10,7 @@ import pytest
 
 import fwmav as fw
 from fwmav.analysis import robustness
+from fwmav.analysis.robustness import perturbed_vehicles
 from fwmav.wind import Dryden
 
 compiled_pass = pytest.mark.skipif(fw.info()["path"] != "compiled",
@@ -54,6 +55,10 @@ def test_a_chunked_run_in_turbulence_is_the_serial_run_bit_for_bit(orbit):
     ({"beats": 0}, ValueError, "beats must be >= 1"),
     ({"seed": "a"}, TypeError, "seed must be an integer"),
     ({"controller": "pid"}, ValueError, "controller"),
+    ({"perturb": {"size": 0.1}}, ValueError, "unknown perturbation 'size'"),
+    ({"perturb": {"mass": -0.1}}, ValueError, r"perturb\['mass'\] must be a finite number >= 0"),
+    ({"perturb": {"com": float("nan")}}, ValueError, r"perturb\['com'\]"),
+    ({"perturb": "mass"}, TypeError, "perturb must be a mapping"),
 ])
 def test_bad_robustness_arguments(orbit, kwargs, exc, match):
     with pytest.raises(exc, match=match):
@@ -68,6 +73,8 @@ def test_cli_robustness_refuses_no_flights(capsys):
     assert main(["robustness", "--flights", "0"]) == 2
     assert "--flights 0" in capsys.readouterr().err
     assert main(["robustness", "--turbulence", "-1"]) == 2
+    assert main(["robustness", "--perturb", "mass=x"]) == 2
+    assert "--perturb 'mass=x'" in capsys.readouterr().err
 
 
 def test_attitude_error_is_the_angle_of_the_relative_rotation():
@@ -79,3 +86,46 @@ def test_attitude_error_is_the_angle_of_the_relative_rotation():
     angles = np.array([0.0, 0.1, 1.0, 3.0])
     R = np.stack([R0 @ exp_so3(a * axis) for a in angles])
     np.testing.assert_allclose(attitude_error(R0, R), angles, atol=1e-7)
+
+
+def test_perturbed_vehicles_move_the_mass_and_the_centre_of_mass_as_drawn(orbit):
+    v0 = orbit.vehicle
+    v = perturbed_vehicles(v0, np.arange(5, 11), mass=0.1, wing_inertia=0.2, com=1e-4)
+    assert v.batch_shape == (6,)
+    again = perturbed_vehicles(v0, np.arange(8, 10), mass=0.1, wing_inertia=0.2, com=1e-4)  # per seed, not per batch
+    np.testing.assert_array_equal(np.asarray(again.body.mass), np.asarray(v.body.mass)[3:5])
+    log_m = np.log(np.asarray(v.body.mass) / np.asarray(v0.body.mass))
+    assert 0 < np.abs(log_m).max() < 0.5 and np.unique(log_m).size == 6
+    # both hinges move by the same body-frame vector (the CoM's offset, reversed), so the wings stay mirror images
+    dL = np.asarray(v.wing.hinge) - np.asarray(v0.wing.hinge)
+    dR = np.asarray(v.right_wing.hinge) - np.asarray(v0.right_wing.hinge)
+    np.testing.assert_allclose(dL, dR, atol=1e-15)
+    assert 1e-6 < np.abs(dL).max() < 1e-3
+    ratio = np.diagonal(np.asarray(v.right_wing.inertia), axis1=-2, axis2=-1) / np.diag(v0.right_wing.inertia)
+    np.testing.assert_allclose(ratio, ratio[:, :1] * np.ones(3), rtol=1e-12)  # one factor per wing
+    assert np.unique(ratio[:, 0]).size == 6
+    with pytest.raises(ValueError, match="one vehicle"):
+        perturbed_vehicles(v, np.arange(2))
+
+
+@compiled_pass
+def test_a_heavier_fly_sinks_and_a_lighter_one_climbs_in_still_air(orbit):
+    """Open loop, no turbulence: only the mass differs, so the vertical drift after two wingbeats has the sign
+    of the missing weight (and the nominal fly stays on its orbit)."""
+    res = robustness(orbit, 0.0, flights=6, beats=2, controller=None, perturb={"mass": 0.05})
+    v = perturbed_vehicles(orbit.vehicle, res.seeds, mass=0.05)
+    T, n = orbit.period, orbit.steps_per_period
+    s = orbit.state
+    start = fw.State(*(np.broadcast_to(np.asarray(getattr(s, k)), (6,) + np.shape(getattr(s, k)))
+                       for k in ("R", "x", "Q", "v", "omega", "Omega")))
+    tr = fw.simulate(v, start, 2 * T, T / n, kinematics=orbit.kinematics, aero=orbit.aero, save_every=n)
+    dz = np.asarray(tr.states.x)[-1, :, 2] - np.asarray(s.x)[2]
+    heavier = np.asarray(v.body.mass) > np.asarray(orbit.vehicle.body.mass)
+    assert heavier.any() and (~heavier).any()
+    assert np.all(dz[heavier] < 0) and np.all(dz[~heavier] > 0)
+    d = np.linalg.norm(np.asarray(tr.states.x) - np.asarray(s.x), axis=-1).max(axis=0)
+    np.testing.assert_allclose(res.max_distance, d, rtol=1e-12)  # the study flew these same vehicles
+    with ThreadPoolExecutor(2) as ex:  # and each flight's vehicle is its own in any chunking
+        chunked = robustness(orbit, 0.0, flights=6, beats=2, controller=None, perturb={"mass": 0.05}, executor=ex,
+                             chunk_size=4)
+    np.testing.assert_array_equal(chunked.max_distance, res.max_distance)

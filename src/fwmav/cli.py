@@ -225,6 +225,9 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--flights", type=int, default=100, metavar="N", help="number of flights (default: 100)")
     r.add_argument("--beats", type=int, default=100, help="wingbeats per flight (default: 100)")
     r.add_argument("--seed", type=int, default=0, help="the first flight's seed (default: 0)")
+    r.add_argument("--perturb", default=None, metavar="K=V,...",
+                   help="per-flight vehicle perturbations, e.g. mass=0.05,wing_inertia=0.05,com=1e-4 (log-normal "
+                        "spreads of the torso mass and wing inertia, and the centre of mass's offset in m)")
     r.add_argument("--plot", metavar="FILE", default=None, help="write the distribution of the distances to FILE")
     r.add_argument("--json", metavar="FILE", default=None, help="write the per-flight table to FILE")
     sub.add_parser("info", help="versions, and which path (compiled or NumPy) simulate takes and why",
@@ -647,10 +650,24 @@ def _robustness(args: argparse.Namespace) -> int:
             raise CliError(f"--{opt.replace('_', '-')} {v}: must be finite and {bound}")
     for opt in ("plot", "json"):
         _check_plot_path(getattr(args, opt), opt)
+    perturb = {}
+    for item in (args.perturb or "").split(","):
+        if not item.strip():
+            continue
+        key, eq, value = item.partition("=")
+        try:
+            perturb[key.strip()] = float(value) if eq else float("nan")
+        except ValueError:
+            raise CliError(f"--perturb {item!r}: expected KEY=NUMBER") from None
     pre = presets.get_preset(args.preset)
-    res = robustness(pre, args.turbulence, flights=args.flights, beats=args.beats, length_scale=args.length_scale,
-                     airspeed=args.airspeed, seed=args.seed, controller="lqr" if args.control else None,
-                     progress=True)
+    try:
+        res = robustness(pre, args.turbulence, flights=args.flights, beats=args.beats, length_scale=args.length_scale,
+                         airspeed=args.airspeed, seed=args.seed, controller="lqr" if args.control else None,
+                         perturb=perturb or None, progress=True)
+    except ValueError as exc:
+        if "perturb" not in str(exc):
+            raise
+        raise CliError(f"--perturb: {exc}") from None
     print(f"fwmav robustness: preset {pre.name!r}, {'closed loop (LQR)' if args.control else 'open loop'}")
     print("  " + res.summary())
     if args.plot:

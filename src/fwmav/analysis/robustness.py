@@ -9,6 +9,12 @@ and the largest attitude error over the beat starts, and whether it stayed withi
 The turbulence has no mean: the fly hovers in still air stirred by eddies that pass it at ``airspeed`` (the
 turbulence's advection speed, which sets its time scale ``L / V``). An assumption: a mean wind would move the trim
 to forward flight against it.
+
+Optionally each flight also flies its own vehicle (``perturb``): the torso mass and the wing inertia scaled by
+log-normal factors ``exp(s z)``, and the torso's centre of mass moved relative to the wing hinges by a normal
+offset, drawn from the flight's own stream (``PCG64([seed_i, 1])``, apart from its turbulence's), so they too are
+the same in any chunking. The controller stays the one designed on the nominal vehicle: the study asks how much
+of the difference it absorbs.
 """
 
 from __future__ import annotations
@@ -17,6 +23,7 @@ import dataclasses
 import json
 import math
 import time
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -26,11 +33,14 @@ from numpy.typing import NDArray
 from ..attitude import attitude_error
 from ..simulation import simulate
 from ..state import State
+from ..vehicle import RigidBody, Vehicle, Wing
 from ..wind import INSECT_TURBULENCE, Dryden
 from .control import hover_controller
 from .orbits import PeriodicOrbit
 
-__all__ = ["robustness", "Robustness"]
+__all__ = ["robustness", "Robustness", "perturbed_vehicles"]
+
+PERTURBATIONS = ("mass", "wing_inertia", "com")
 
 
 @dataclass(frozen=True, eq=False)
@@ -54,6 +64,8 @@ class Robustness:
         Wall time of the flights.
     path : str
         The simulation path.
+    perturb : dict
+        The vehicle perturbations (empty: every flight flies the nominal vehicle).
     """
 
     intensity: float
@@ -67,6 +79,7 @@ class Robustness:
     body_length: float
     seconds: float
     path: str
+    perturb: Mapping[str, float] = dataclasses.field(default_factory=dict)
 
     @property
     def flights(self) -> int:
@@ -84,7 +97,8 @@ class Robustness:
     def summary(self) -> str:
         d = self.max_distance[np.isfinite(self.max_distance)] / self.body_length
         q = np.percentile(d, [50, 90, 99]) if d.size else [np.nan] * 3
-        return (f"{self.flights} flights of {self.beats} wingbeats in turbulence sigma {self.intensity:g} m/s, "
+        spread = "".join(f", {k} spread {v:g}" for k, v in self.perturb.items())
+        return (f"{self.flights} flights of {self.beats} wingbeats in turbulence sigma {self.intensity:g} m/s{spread}, "
                 f"L {self.length_scale:g} m, V {self.airspeed:g} m/s: {100 * self.success_rate:.1f} % stayed within "
                 f"one body length ({self.body_length * 1e3:.3g} mm); largest distance median {q[0]:.3f}, 90 % "
                 f"{q[1]:.3f}, 99 % {q[2]:.3f} body lengths; {self.seconds:.1f} s on the {self.path} path "
@@ -100,7 +114,7 @@ class Robustness:
     def to_json(self) -> dict:
         return {"intensity": self.intensity, "length_scale": self.length_scale, "airspeed": self.airspeed,
                 "beats": self.beats, "body_length": self.body_length, "success_rate": self.success_rate,
-                "seconds": self.seconds, "path": self.path, "flights": self.rows()}
+                "seconds": self.seconds, "path": self.path, "perturb": dict(self.perturb), "flights": self.rows()}
 
     def to_dataframe(self) -> Any:
         """The per-flight table as a pandas DataFrame (``pip install "fwmav[data]"``)."""
@@ -117,7 +131,8 @@ class Robustness:
 def robustness(vehicle: Any, intensity: float = INSECT_TURBULENCE["intensity"], *, flights: int = 100,
                beats: int = 100, length_scale: float = INSECT_TURBULENCE["length_scale"],
                airspeed: float = INSECT_TURBULENCE["airspeed"], seed: int = 0, controller: Any = "lqr",
-               executor: Any = None, chunk_size: int | None = None, progress: bool = False) -> Robustness:
+               perturb: Mapping[str, float] | None = None, executor: Any = None, chunk_size: int | None = None,
+               progress: bool = False) -> Robustness:
     """Closed-loop Monte-Carlo of a hover in turbulence (see the module docstring).
 
     Parameters
@@ -136,6 +151,11 @@ def robustness(vehicle: Any, intensity: float = INSECT_TURBULENCE["intensity"], 
         The first flight's seed (flight ``i`` has ``seed + i``).
     controller : "lqr", None or per-wingbeat controller
         ``"lqr"``: :func:`fwmav.analysis.hover_controller` of the orbit; None: open loop.
+    perturb : mapping, optional
+        Per-flight vehicle perturbations (see the module docstring), each >= 0: ``"mass"`` (the standard
+        deviation ``s`` of the log of the torso mass), ``"wing_inertia"`` (of the log of both wings' inertia
+        about their centres of mass), ``"com"`` (m, the standard deviation of each component of the centre of
+        mass's offset from its nominal place relative to the hinges, body frame).
     executor, chunk_size :
         Passed to :func:`fwmav.simulate` (``client.get_executor()`` for dask).
     progress : bool
@@ -152,6 +172,7 @@ def robustness(vehicle: Any, intensity: float = INSECT_TURBULENCE["intensity"], 
         raise ValueError(f"beats must be >= 1, got {beats}")
     T, n = orbit.period, orbit.steps_per_period
     seeds = np.arange(int(seed), int(seed) + int(flights))
+    vehicle_i = orbit.vehicle if not perturb else perturbed_vehicles(orbit.vehicle, seeds, **_spreads(perturb))
     wind = Dryden(intensity, length_scale, airspeed, duration=beats * T, seed=seeds)
     aero = dataclasses.replace(orbit.aero, wind=wind)
     if isinstance(controller, str):
@@ -165,7 +186,7 @@ def robustness(vehicle: Any, intensity: float = INSECT_TURBULENCE["intensity"], 
     start = State(*(np.broadcast_to(np.asarray(getattr(s, k)), (N,) + np.shape(getattr(s, k)))
                     for k in ("R", "x", "Q", "v", "omega", "Omega")))
     t0 = time.perf_counter()
-    tr = simulate(orbit.vehicle, start, beats * T, T / n, kinematics=kin, aero=aero, save_every=n,
+    tr = simulate(vehicle_i, start, beats * T, T / n, kinematics=kin, aero=aero, save_every=n,
                   on_failure="return", progress=progress, executor=executor, chunk_size=chunk_size)
     seconds = time.perf_counter() - t0
     x = np.asarray(tr.states.x)  # (K, N, 3)
@@ -179,4 +200,43 @@ def robustness(vehicle: Any, intensity: float = INSECT_TURBULENCE["intensity"], 
     L = orbit.body_length
     return Robustness(intensity=float(wind.intensity[0]), length_scale=float(wind.length_scale[0]),
                       airspeed=float(airspeed), beats=int(beats), seeds=seeds, max_distance=max_d,
-                      max_attitude_error=max_a, within=max_d < L, body_length=L, seconds=seconds, path=tr.path)
+                      max_attitude_error=max_a, within=max_d < L, body_length=L, seconds=seconds, path=tr.path,
+                      perturb=_spreads(perturb) if perturb else {})
+
+
+def _spreads(perturb: Mapping[str, float]) -> dict[str, float]:
+    if not isinstance(perturb, Mapping):
+        raise TypeError(f"perturb must be a mapping of {PERTURBATIONS} to spreads, got {type(perturb).__name__}")
+    out = {}
+    for k, v in perturb.items():
+        if k not in PERTURBATIONS:
+            raise ValueError(f"perturb: unknown perturbation {k!r}; valid: {', '.join(PERTURBATIONS)}")
+        if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)) or not np.isfinite(v) \
+                or v < 0:
+            raise ValueError(f"perturb[{k!r}] must be a finite number >= 0, got {v!r}")
+        out[k] = float(v)
+    return out
+
+
+def perturbed_vehicles(vehicle: Vehicle, seeds: NDArray, *, mass: float = 0.0, wing_inertia: float = 0.0,
+                       com: float = 0.0) -> Vehicle:
+    """One vehicle per seed, perturbed as :func:`robustness` describes: a batch ``(len(seeds),)``.
+
+    Flight ``i`` draws ``(z_mass, z_inertia, z_com (3))`` from ``PCG64([seeds[i], 1])``: torso mass
+    ``m exp(mass z_mass)``, both wings' inertia ``I exp(wing_inertia z_inertia)``, and the centre of mass moved
+    by ``com z_com`` (body frame), i.e. both hinges by ``-com z_com`` relative to it.
+    """
+    if vehicle.batch_shape != ():
+        raise ValueError(f"vehicle must be one vehicle (no batch axes) to perturb, got batch {vehicle.batch_shape}")
+    z = np.array([np.random.Generator(np.random.PCG64([int(s), 1])).standard_normal(5) for s in seeds])
+    body = RigidBody(np.asarray(vehicle.body.mass) * np.exp(mass * z[:, 0]),
+                     np.broadcast_to(np.asarray(vehicle.body.inertia), (len(seeds), 3, 3)))
+    f = np.exp(wing_inertia * z[:, 1])[:, None, None]
+    shift = com * z[:, 2:5]
+
+    def wing(w: Wing) -> Wing:
+        return Wing(np.broadcast_to(np.asarray(w.mass), (len(seeds),)), np.asarray(w.inertia) * f, w.com,
+                    np.asarray(w.hinge) - shift, planform=w.planform)
+
+    left, right = vehicle.wings
+    return Vehicle(body, wing(left), wing(right))
