@@ -38,6 +38,8 @@ def main(argv: list[str] | None = None) -> dict:
     args = ap.parse_args(argv)
     if args.smoke:
         args.flights, args.beats, args.chunk, args.subset = 6, 2, 3, 2
+    if not 1 <= args.subset <= args.flights:
+        raise SystemExit(f"--subset {args.subset}: must be between 1 and --flights ({args.flights})")
     try:
         from distributed import Client, LocalCluster
     except ImportError:
@@ -52,7 +54,7 @@ def main(argv: list[str] | None = None) -> dict:
         big = robustness(fly, args.intensity, flights=args.flights, beats=args.beats,
                          executor=client.get_executor(), chunk_size=args.chunk, progress=not args.smoke)
         wall = time.perf_counter() - t0
-    k = max(args.chunk - args.subset // 2, 0)
+    k = min(max(args.chunk - args.subset // 2, 0), args.flights - args.subset)
     t1 = time.perf_counter()
     sub = robustness(fly, args.intensity, flights=args.subset, beats=args.beats, seed=k)
     sub_s = time.perf_counter() - t1

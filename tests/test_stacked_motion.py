@@ -12,7 +12,7 @@ import pytest
 
 import fwmav as fw
 from fwmav.analysis import StackedKinematics, hover_controller
-from fwmav.analysis.control import beat_batch
+from fwmav.analysis.control import _beat, beat_batch
 from fwmav.angle_laws import (
     Blend,
     Constant,
@@ -23,7 +23,7 @@ from fwmav.angle_laws import (
     TriangularStroke,
     stacked_derivatives,
 )
-from fwmav.kinematics import Flapping, WingAngles, stacked_wing_angles
+from fwmav.kinematics import Flapping, WingAngles, hover_family, stacked_wing_angles
 
 F = 40.0
 
@@ -74,7 +74,7 @@ def test_a_batched_beat_is_each_vehicles_beat(width):
     called = batch(t[3])
     angles = batch.wing_angles(t)
     for i in range(5):
-        own = batch.beat(i)
+        own = _beat(ctrl.family, prev[i], new[i], 2 * T, width * T)  # vehicle i planned on its own
         for a, b, s in zip((Q[:, i], Om[:, i], dOm[:, i]), own.tabulate(t), (1.0, 1e3, 1e7), strict=True):
             np.testing.assert_allclose(a, b, rtol=0, atol=1e-13 * s)
         np.testing.assert_allclose(called[0][i], own(t[3])[0], rtol=0, atol=1e-13)
@@ -107,3 +107,41 @@ def test_stacked_flapping_motions_equal_each_motion():
     # members with different stroke planes are evaluated one by one, to the same effect
     mixed = StackedKinematics([motions[0], Flapping(motions[1].left, stroke_plane_angle=0.0)])
     np.testing.assert_allclose(mixed(t[2])[0][1], Flapping(motions[1].left)(t[2])[0], atol=1e-15)
+
+
+def test_stacked_laws_take_scalar_times_the_sinusoidal_limits_and_subclasses_their_own_formula():
+    class Doubled(Sinusoid):  # a subclass with its own derivatives: the parent's stacked formula must not serve it
+        def derivatives(self, t):
+            return tuple(2.0 * x for x in super().derivatives(t))
+
+    laws = [TriangularStroke(0.7, F, 0.0, 0.3), TriangularStroke(0.5, F, 1e-9, 1.0), SquarePitch(0.4, F, 0.0),
+            Doubled(0.3, F, 0.2), Sinusoid(0.3, F, 0.2)]
+    for t in (0.0123, np.array([0.0, 0.004, 0.031])):
+        out = stacked_derivatives(laws, t)
+        assert out.shape == (3,) + np.shape(t) + (5,)
+        for i, law in enumerate(laws):
+            np.testing.assert_allclose(out[..., i], np.stack(law.derivatives(np.asarray(t))), rtol=1e-13, atol=1e-9)
+    np.testing.assert_allclose(out[..., 3], 2 * out[..., 4], rtol=1e-14)
+
+
+def test_a_batch_with_the_stroke_plane_free_or_another_family_is_flown_vehicle_by_vehicle():
+    fam, _ = hover_family(200.0, 2.2, 0.8, free=("stroke_amplitude", "stroke_plane_angle"))
+    P = np.array([[2.2, 0.0], [2.1, 0.4], [2.3, -0.2]])
+    batch = beat_batch(fam, P, P, 0.0, 0.0)
+    t = np.linspace(0, 0.005, 7)
+    Q = batch.tabulate(t)[0]
+    for i in range(3):
+        np.testing.assert_allclose(Q[:, i], fam(P[i])(t)[0], atol=1e-14)
+    with pytest.raises(ValueError, match="stroke_plane_angle"):  # a blend between stroke planes, as Flapping.blend
+        beat_batch(fam, P, P[::-1], 0.0, 0.001)
+
+    class Other:  # any kinematics callable (a family of other motions, flown with transition=0)
+        def __init__(self, k):
+            self.k = k
+
+        def __call__(self, t):
+            return self.k(t)
+
+    other = beat_batch(lambda p: Other(fam(p)), P, P, 0.0, 0.0)
+    np.testing.assert_allclose(other(0.002)[0], np.stack([fam(p)(0.002)[0] for p in P]), atol=1e-14)
+    np.testing.assert_array_equal(other.params, P)

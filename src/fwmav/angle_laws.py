@@ -436,8 +436,9 @@ def _fields(laws: Sequence[Any], names: Sequence[str]) -> list[NDArray]:
 def stacked_derivatives(laws: Sequence[AngleFunction], t: ArrayLike) -> NDArray:
     """Many angle laws at the same times: ``(3, *t.shape, N)``, the value, rate and acceleration, law last.
 
-    Laws of a class with a classmethod ``stacked(laws, t)`` (returning the three ``(*t.shape, N)`` arrays;
-    every built-in law has one but :class:`Fourier` and :class:`SplitCycle`) are evaluated together, in one
+    Laws of a class that defines its own classmethod ``stacked(laws, t)`` (returning the three
+    ``(*t.shape, N)`` arrays; every built-in law has one but :class:`Fourier` and :class:`SplitCycle`, and a
+    subclass inherits none) are evaluated together, in one
     vectorized pass by the formulas of their own ``derivatives``; others one by one. Entry ``[..., i]`` is
     ``np.stack(laws[i].derivatives(t))``.
     """
@@ -448,9 +449,12 @@ def stacked_derivatives(laws: Sequence[AngleFunction], t: ArrayLike) -> NDArray:
         groups.setdefault(type(law), []).append(i)
     for cls, idx in groups.items():
         members = [laws[i] for i in idx]
-        many = getattr(cls, "stacked", None)
-        if callable(many):
-            vals = np.stack(many(members, t))
+        many = cls.__dict__.get("stacked")  # the class's own (a subclass with its own derivatives has none)
+        if isinstance(many, classmethod):
+            vals = np.stack(cls.stacked(members, t))
+            if vals.shape != (3,) + t.shape + (len(idx),):
+                raise ValueError(f"{cls.__name__}.stacked returned shape {vals.shape}, expected "
+                                 f"{(3,) + t.shape + (len(idx),)}")
         else:
             vals = np.stack([np.stack(law.derivatives(t)) for law in members], axis=-1)
         if len(idx) == len(laws):

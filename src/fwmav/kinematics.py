@@ -1,4 +1,4 @@
-r"""Prescribed wing kinematics: angle laws and the wing rotations they define.
+r"""Prescribed wing kinematics: the wing rotations that angle laws (:mod:`fwmav.angle_laws`) define.
 
 A *kinematics* object is any callable ``k(t) -> (Q, Omega, Omega_dot)`` with
 shapes ``(..., 2, 3, 3)``, ``(..., 2, 3)``, ``(..., 2, 3)`` (left, right; the
@@ -302,9 +302,12 @@ def stacked_angle_array(motions: Sequence[Flapping], t: ArrayLike) -> NDArray:
     t = _times(t)
     laws = [(k.left, k.right or k.left) for k in motions]
     out = np.empty((2, 3, 3) + t.shape + (len(laws),))
-    for w in (0, 1):
+    symmetric = all(k.right is None for k in motions)
+    for w in (0,) if symmetric else (0, 1):
         for a, name in enumerate(("stroke", "deviation", "pitch")):
             out[w, a] = stacked_derivatives([getattr(law[w], name) for law in laws], t)
+    if symmetric:
+        out[1] = out[0]
     return out
 
 

@@ -30,7 +30,7 @@ C^2), so ``Q`` and ``Omega`` stay continuous.
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -279,35 +279,54 @@ class HoverController:
 class BeatBatch:
     """The beats of a batch of vehicles, callable like any batched kinematics (``(N, ...)`` per time).
 
-    Vehicle ``i`` blends from ``before[i]`` to ``target[i]`` over ``[start, settled]`` and flies ``target[i]``
-    from then on: the :class:`Beat` :meth:`beat` returns, evaluated for all vehicles at once, one vectorized
-    pass per angle-law class (:func:`fwmav.kinematics.stacked_wing_angles`), rather than one Python call per
-    vehicle. The blend is that of :meth:`fwmav.kinematics.Flapping.blend`, law by law.
+    Vehicle ``i`` blends from ``before[i]`` to ``target[i]`` over ``[start, start + width]`` and flies
+    ``target[i]`` from then on: the :class:`Beat` that :meth:`beat` returns. When every motion is a
+    :class:`fwmav.kinematics.Flapping` with one common stroke-plane angle, all vehicles are evaluated at once,
+    one vectorized pass per angle-law class (:func:`fwmav.kinematics.stacked_angle_array`), rather than one
+    Python call per vehicle; otherwise (other families, a stroke-plane angle that is a control parameter)
+    vehicle by vehicle, through :attr:`each`. The blend is that of :meth:`fwmav.kinematics.Flapping.blend`, law
+    by law.
     """
 
-    before: tuple[Flapping, ...]
-    target: tuple[Flapping, ...]
+    before: tuple[Any, ...]
+    target: tuple[Any, ...]
     params: NDArray
     start: float
-    settled: float
+    width: float
+    each: StackedKinematics | None = field(default=None, init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        if len(self.before) != len(self.target) or len(self.params) != len(self.target):
+            raise ValueError(f"before, target and params must have one entry per vehicle, got {len(self.before)}, "
+                             f"{len(self.target)} and {len(self.params)}")
+        motions = self.before + self.target
+        uniform = all(type(k) is Flapping for k in motions) and len({k.stroke_plane_angle for k in motions}) == 1
+        if not uniform:  # (and a blend between different stroke planes is refused here, by Flapping.blend)
+            object.__setattr__(self, "each", StackedKinematics([self.beat(i) for i in range(len(self))]))
+
+    @property
+    def settled(self) -> float:
+        """The end of the blend."""
+        return self.start + self.width
 
     def __len__(self) -> int:
         return len(self.target)
 
     def beat(self, i: int) -> Beat:
         """Vehicle ``i``'s beat on its own."""
-        w, new = self.settled - self.start, self.target[i]
-        return Beat(self.before[i].blend(new, self.start, w) if w > 0 else new, new, self.params[i], self.settled)
+        return _beat_of(self.before[i], self.target[i], self.params[i], self.start, self.width)
 
     @property
     def stroke_plane_angle(self) -> float:
+        if self.each is not None:
+            return self.each.stroke_plane_angle
         return float(self.target[0].stroke_plane_angle)
 
     def angle_array(self, t: ArrayLike) -> NDArray:
         """The vehicles' angle laws at the times ``t`` (1-d): ``(2, 3, 3, m, N)`` (see
         :func:`fwmav.kinematics.stacked_angle_array`)."""
         t = np.asarray(t, dtype=float)
-        w = self.settled - self.start
+        w = self.width
         after = t >= self.settled if w > 0 else np.ones(t.shape, dtype=bool)
         if after.all():
             return stacked_angle_array(self.target, t)
@@ -323,18 +342,24 @@ class BeatBatch:
     def wing_angles(self, t: ArrayLike) -> NDArray:
         """The vehicles' angle laws at ``t``: ``(N, *t.shape, 2, 3, 3)`` (see
         :meth:`fwmav.kinematics.Flapping.wing_angles`)."""
+        if self.each is not None:
+            return self.each.wing_angles(t)
         t = np.asarray(t, dtype=float)
         A = self.angle_array(t.reshape(-1)).reshape((2, 3, 3) + t.shape + (len(self),))
         return np.moveaxis(A, (0, 1, 2, -1), (-3, -2, -1, 0))
 
     def __call__(self, t: ArrayLike) -> tuple[NDArray, NDArray, NDArray]:
         """The motion at ``t``: ``(N, *t.shape, 2, 3, 3), (N, *t.shape, 2, 3), (N, *t.shape, 2, 3)``."""
+        if self.each is not None:
+            return self.each(t)
         t = np.asarray(t, dtype=float)
         out = self.tabulate(t.reshape(-1))
         return tuple(np.moveaxis(a.reshape(t.shape + a.shape[1:]), t.ndim, 0) for a in out)  # type: ignore[return-value]
 
     def tabulate(self, t: NDArray) -> tuple[NDArray, NDArray, NDArray]:
         """The motion at the times ``t (m,)``, time first: ``(m, N, 2, 3, 3), (m, N, 2, 3), (m, N, 2, 3)``."""
+        if self.each is not None:
+            return self.each.tabulate(t)
         return wing_motion_of(self.angle_array(np.atleast_1d(np.asarray(t, dtype=float))), self.stroke_plane_angle)
 
 
@@ -342,12 +367,13 @@ def beat_batch(family: Callable, previous: NDArray, params: NDArray, start: floa
                before: Sequence[Flapping] | None = None) -> BeatBatch:
     """The :class:`BeatBatch` from ``start``: vehicle ``i`` blends over ``width`` from ``family(previous[i])`` (or
     ``before[i]``, the previous beat's targets) to ``family(params[i])``."""
+    params = np.asarray(params, dtype=float)
     if before is None:
+        previous = np.broadcast_to(np.asarray(previous, dtype=float), params.shape)
         same = bool((previous == previous[0]).all())
         first = family(previous[0])
         before = [first] * len(previous) if same else [family(q) for q in previous]
-    return BeatBatch(tuple(before), tuple(family(p) for p in params), np.asarray(params), float(start),
-                     float(start + width))
+    return BeatBatch(tuple(before), tuple(family(p) for p in params), params, float(start), float(width))
 
 
 def plan_beat(controller: Any, t: float, state: State, previous: Any) -> Beat | BeatBatch:
@@ -377,8 +403,12 @@ def _co_rotating_drift(orbit: PeriodicOrbit) -> tuple[NDArray, NDArray]:
 
 def _beat(family: Callable, previous: NDArray, params: NDArray, start: float, width: float) -> Beat:
     """The beat from ``start`` with parameters ``params``, blended over ``width`` from the previous beat's."""
-    new = family(params)
-    return Beat(family(previous).blend(new, start, width) if width > 0 else new, new, params, start + width)
+    return _beat_of(family(previous), family(params), params, start, width)
+
+
+def _beat_of(before: Any, new: Any, params: NDArray, start: float, width: float) -> Beat:
+    """The beat from ``start`` flying ``new``, blended over ``width`` from the motion ``before``."""
+    return Beat(before.blend(new, start, width) if width > 0 else new, new, params, start + width)
 
 
 def _bryson(names: Sequence[str], L: float, T: float) -> NDArray:

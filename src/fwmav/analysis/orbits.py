@@ -70,13 +70,15 @@ class StackedKinematics:
                 self._unique.append(k)
             index.append(uniq[id(k)])
         self._index = np.array(index)
+        u = self._unique  # members evaluated together (one vectorized pass per angle-law class)
+        self._flapping = all(type(k) is Flapping for k in u) and len({k.stroke_plane_angle for k in u}) == 1
 
     def __len__(self) -> int:
         return len(self.kinematics)
 
     def __call__(self, t: ArrayLike) -> tuple[NDArray, NDArray, NDArray]:
-        t = np.asarray(t, dtype=float)
         if self._flapping:
+            t = np.asarray(t, dtype=float)
             out = self.tabulate(t.reshape(-1))
             return tuple(np.moveaxis(a.reshape(t.shape + a.shape[1:]), t.ndim, 0) for a in out)  # type: ignore[return-value]
         outs = [k(t) for k in self._unique]
@@ -95,10 +97,6 @@ class StackedKinematics:
         return tuple(np.stack([np.asarray(o[j], dtype=float) for o in outs], axis=1)[:, self._index]  # type: ignore[return-value]
                      for j in range(3))
 
-    @property
-    def _flapping(self) -> bool:
-        u = self._unique
-        return all(type(k) is Flapping for k in u) and len({k.stroke_plane_angle for k in u}) == 1
 
     @property
     def stroke_plane_angle(self) -> float:
