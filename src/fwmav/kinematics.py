@@ -45,22 +45,22 @@ from .angle_laws import (
     AngleFunction,
     Blend,
     Constant,
-    Fourier,
+    Fourier,  # noqa: F401 (re-exported, as before the split)
     Sinusoid,
-    SplitCycle,
+    SplitCycle,  # noqa: F401
     SquarePitch,
     TriangularStroke,
     _as_angle,
     _times,
-    smoothstep,
+    smoothstep,  # noqa: F401
     stacked_derivatives,
 )
 from .lie import cross
 
-__all__ = ["AngleFunction", "Constant", "Sinusoid", "Fourier", "TriangularStroke", "SquarePitch",
-           "SplitCycle", "Blend", "smoothstep", "WingAngles", "Flapping", "wing_angles", "stacked_wing_angles",
-           "stacked_angle_array", "wing_motion_of", "hover_kinematics",
-           "HoverFamily", "hover_family", "HOVER_PARAMETERS"]
+# The angle laws (AngleFunction, Constant, Sinusoid, ...) live in fwmav.angle_laws and are importable from here too,
+# as before; they are documented there.
+__all__ = ["WingAngles", "Flapping", "wing_angles", "stacked_wing_angles", "stacked_angle_array", "wing_motion_of",
+           "hover_kinematics", "HoverFamily", "hover_family", "HOVER_PARAMETERS"]
 
 
 def _rot(axis: int, angle: NDArray) -> NDArray:
