@@ -40,11 +40,12 @@ def main(argv: list[str] | None = None) -> dict:
         args.flights, args.beats, args.chunk, args.subset = 6, 2, 3, 2
     if not 1 <= args.subset <= args.flights:
         raise SystemExit(f"--subset {args.subset}: must be between 1 and --flights ({args.flights})")
+    print(machine())
     try:
         from distributed import Client, LocalCluster
-    except ImportError:
-        raise SystemExit('this benchmark needs dask.distributed: pip install "fwmav[distributed]"') from None
-    print(machine())
+    except ImportError:  # an optional extra: skipped, as the benchmarks skip the engines they compare with
+        print('skipped: this benchmark needs dask.distributed (pip install "fwmav[distributed]")')
+        return {"skipped": True}
     fly = fw.presets.get_preset("drosophila")
     robustness(fly, args.intensity, flights=2, beats=1)  # warm: compiling or loading the loops is not the benchmark's
     env = {} if args.numba_threads is None else {"env": {"NUMBA_NUM_THREADS": str(args.numba_threads)}}

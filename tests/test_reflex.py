@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import fwmav as fw
-from fwmav.analysis import Loop, Reflex, hover_controller, perturbed, pitch_loop, roll_loop
+from fwmav.analysis import Loop, Reflex, hover_controller, perturbed, pitch_loop, roll_loop, yaw_loop
 
 
 @pytest.fixture(scope="module")
@@ -18,7 +18,11 @@ def orbit():
 
 @pytest.fixture(scope="module")
 def reflex0(orbit):
-    return Reflex(orbit, loops=(pitch_loop(), roll_loop()), latency=0.0, update="wingbeat", max_input=1.0)
+    # all three loops: without the yaw loop's input, yaw and the lateral position are integrators no input moves,
+    # so the LQR the equivalence test builds on the same inputs would have an uncontrollable mode on the unit
+    # circle (its Riccati solution then exists or not by round-off)
+    return Reflex(orbit, loops=(pitch_loop(), roll_loop(), yaw_loop()), latency=0.0, update="wingbeat",
+                  max_input=1.0)
 
 
 def _run(orbit, kin, beats):
