@@ -124,32 +124,26 @@ def reprojected_rotations(value: Any) -> NDArray:
 def _check_rotations(Q: NDArray) -> None:
     """Wing rotations ``(..., 3, 3)`` from kinematics: orthonormal with det = +1 to 1e-9, like State."""
     if Q.shape == (2, 3, 3):  # one vehicle at one time: floats are cheaper than NumPy
-        err, det = _rotation_error(Q.ravel().tolist())
+        q = Q.ravel().tolist()
+        (r0, d0), (r1, d1) = _rotation_residuals(q[:9]), _rotation_residuals(q[9:])
+        err, det = max(abs(x) for x in r0 + r1), min(d0, d1)
     elif Q.size == 0:
         return
     else:  # the same products on component arrays (a batched matmul and det cost several times more)
-        a = np.moveaxis(Q.reshape(-1, 9), -1, 0)
-        err = max(float(np.abs(x).max()) for x in (
-            a[0] * a[0] + a[3] * a[3] + a[6] * a[6] - 1.0, a[1] * a[1] + a[4] * a[4] + a[7] * a[7] - 1.0,
-            a[2] * a[2] + a[5] * a[5] + a[8] * a[8] - 1.0, a[0] * a[1] + a[3] * a[4] + a[6] * a[7],
-            a[0] * a[2] + a[3] * a[5] + a[6] * a[8], a[1] * a[2] + a[4] * a[5] + a[7] * a[8]))
-        det = float((a[0] * (a[4] * a[8] - a[5] * a[7]) - a[1] * (a[3] * a[8] - a[5] * a[6])
-                     + a[2] * (a[3] * a[7] - a[4] * a[6])).min())
+        res, dets = _rotation_residuals(np.moveaxis(Q.reshape(-1, 9), -1, 0))
+        err, det = max(float(np.abs(x).max()) for x in res), float(dets.min())
     if err > val.ROTATION_TOL or det < 0.0:
         raise CallableError("kinematics", f"returned a Q that is not a rotation (max |Q^T Q - I| = {err:.3e}, "
                             f"{'a reflection, ' if det < 0 else ''}det = {det:+.6f})")
 
 
-def _rotation_error(q: list) -> tuple[float, float]:
-    """``max |Q^T Q - I|`` and the smallest determinant of the two 3x3 matrices in ``q`` (18 floats)."""
-    err, det = 0.0, 1.0
-    for b in (0, 9):
-        a0, a1, a2, a3, a4, a5, a6, a7, a8 = q[b:b + 9]
-        err = max(err, abs(a0 * a0 + a3 * a3 + a6 * a6 - 1.0), abs(a1 * a1 + a4 * a4 + a7 * a7 - 1.0),
-                  abs(a2 * a2 + a5 * a5 + a8 * a8 - 1.0), abs(a0 * a1 + a3 * a4 + a6 * a7),
-                  abs(a0 * a2 + a3 * a5 + a6 * a8), abs(a1 * a2 + a4 * a5 + a7 * a8))
-        det = min(det, a0 * (a4 * a8 - a5 * a7) - a1 * (a3 * a8 - a5 * a6) + a2 * (a3 * a7 - a4 * a6))
-    return err, det
+def _rotation_residuals(a: Any) -> tuple[tuple, Any]:
+    """The six distinct entries of ``Q^T Q - I`` and ``det Q`` from the 9 row-major components ``a`` of ``Q``
+    (floats, or arrays of many matrices)."""
+    a0, a1, a2, a3, a4, a5, a6, a7, a8 = a
+    res = (a0 * a0 + a3 * a3 + a6 * a6 - 1.0, a1 * a1 + a4 * a4 + a7 * a7 - 1.0, a2 * a2 + a5 * a5 + a8 * a8 - 1.0,
+           a0 * a1 + a3 * a4 + a6 * a7, a0 * a2 + a3 * a5 + a6 * a8, a1 * a2 + a4 * a5 + a7 * a8)
+    return res, a0 * (a4 * a8 - a5 * a7) - a1 * (a3 * a8 - a5 * a6) + a2 * (a3 * a7 - a4 * a6)
 
 
 

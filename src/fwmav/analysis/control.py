@@ -43,7 +43,7 @@ from ..state import State
 from . import coordinates as co
 from .averaged import AveragedModel, averaged_model
 from .floquet import FLOQUET_STEP
-from .orbits import PeriodicOrbit, StackedKinematics, _linearization_setup, _param_scale
+from .orbits import PeriodicOrbit, StackedKinematics, _linearization_setup, _param_scale, batch_call
 from .steady import rotate_z
 
 __all__ = ["Controllability", "controllability", "HoverController", "hover_controller",
@@ -352,9 +352,7 @@ class BeatBatch:
         """The motion at ``t``: ``(N, *t.shape, 2, 3, 3), (N, *t.shape, 2, 3), (N, *t.shape, 2, 3)``."""
         if self.each is not None:
             return self.each(t)
-        t = np.asarray(t, dtype=float)
-        out = self.tabulate(t.reshape(-1))
-        return tuple(np.moveaxis(a.reshape(t.shape + a.shape[1:]), t.ndim, 0) for a in out)  # type: ignore[return-value]
+        return batch_call(self.tabulate, t)
 
     def tabulate(self, t: NDArray) -> tuple[NDArray, NDArray, NDArray]:
         """The motion at the times ``t (m,)``, time first: ``(m, N, 2, 3, 3), (m, N, 2, 3), (m, N, 2, 3)``."""

@@ -78,9 +78,7 @@ class StackedKinematics:
 
     def __call__(self, t: ArrayLike) -> tuple[NDArray, NDArray, NDArray]:
         if self._flapping:
-            t = np.asarray(t, dtype=float)
-            out = self.tabulate(t.reshape(-1))
-            return tuple(np.moveaxis(a.reshape(t.shape + a.shape[1:]), t.ndim, 0) for a in out)  # type: ignore[return-value]
+            return batch_call(self.tabulate, t)
         outs = [k(t) for k in self._unique]
         return tuple(np.stack([np.asarray(o[j], dtype=float) for o in outs])[self._index]  # type: ignore[return-value]
                      for j in range(3))
@@ -97,7 +95,6 @@ class StackedKinematics:
         return tuple(np.stack([np.asarray(o[j], dtype=float) for o in outs], axis=1)[:, self._index]  # type: ignore[return-value]
                      for j in range(3))
 
-
     @property
     def stroke_plane_angle(self) -> float:
         """The members' common stroke-plane angle (members of :class:`fwmav.kinematics.Flapping`)."""
@@ -112,6 +109,14 @@ class StackedKinematics:
         if not all(hasattr(k, "wing_angles") for k in self._unique):
             raise TypeError("every stacked kinematics must have angle laws (fwmav.kinematics.Flapping)")
         return np.stack([np.asarray(k.wing_angles(t), dtype=float) for k in self._unique])[self._index]
+
+
+def batch_call(tabulate: Callable, t: ArrayLike) -> tuple[NDArray, NDArray, NDArray]:
+    """A batch's motion at ``t``, batch first (``(B, *t.shape, 2, 3, 3)``, ...), from its time-first
+    ``tabulate`` of the flattened times."""
+    t = np.asarray(t, dtype=float)
+    out = tabulate(t.reshape(-1))
+    return tuple(np.moveaxis(a.reshape(t.shape + a.shape[1:]), t.ndim, 0) for a in out)  # type: ignore[return-value]
 
 
 def _per_time(kinematics: Callable, t: NDArray) -> tuple[NDArray, NDArray, NDArray]:

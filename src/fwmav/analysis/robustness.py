@@ -30,6 +30,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from .. import _validation as val
 from ..attitude import attitude_error
 from ..simulation import simulate
 from ..state import State
@@ -211,10 +212,10 @@ def _spreads(perturb: Mapping[str, float]) -> dict[str, float]:
     for k, v in perturb.items():
         if k not in PERTURBATIONS:
             raise ValueError(f"perturb: unknown perturbation {k!r}; valid: {', '.join(PERTURBATIONS)}")
-        if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)) or not np.isfinite(v) \
-                or v < 0:
+        v = val.real_scalar(f"perturb[{k!r}]", v)
+        if v < 0:
             raise ValueError(f"perturb[{k!r}] must be a finite number >= 0, got {v!r}")
-        out[k] = float(v)
+        out[k] = v
     return out
 
 
